@@ -1,0 +1,8 @@
+//! armscript: a small, exact task language and toolchain for the ZJU-I 6-DoF desktop arm.
+//!
+//! The pipeline (see `ARCHITECTURE.md`): source, syntax, AST, elaboration, mission, static
+//! check, trajectory plan, execution on the arm or the simulator. Under it all lie
+//! [`geometry`] and [`robot`] (the arm's model and kinematics); The command line sits on top.
+
+pub mod geometry;
+pub mod robot;

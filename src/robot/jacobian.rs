@@ -1,0 +1,107 @@
+//! Differential kinematics: the geometric Jacobian, a singularity measure, and joint velocities
+//! from a Cartesian twist, damped near singularities.
+
+use nalgebra::{Matrix6, SVD, Vector6};
+
+use super::model::{DOF, Joints, Robot};
+
+/// A Cartesian velocity of the tool point in the base frame: `[vx, vy, vz]` in mm/s, then
+/// `[wx, wy, wz]` in rad/s.
+pub type Twist = Vector6<f64>;
+
+/// Below this smallest singular value of the scaled Jacobian, [`Robot::joint_velocities`] damps.
+pub const DAMPING_THRESHOLD: f64 = 0.04;
+/// The damping factor reached exactly on a singularity.
+pub const MAX_DAMPING: f64 = 0.04;
+
+/// Joint velocities for a twist, and how near a singularity they were computed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DampedVelocities {
+    /// Joint velocities, rad/s.
+    pub qd: Joints,
+    /// Smallest singular value of the scaled Jacobian at the state.
+    pub sigma_min: f64,
+    /// The damping factor used (0 away from singularities, where the result is exact).
+    pub damping: f64,
+}
+
+impl Robot {
+    /// The geometric Jacobian at the tool point, base frame: column `i` maps joint `i`'s
+    /// velocity (rad/s) to the tool's linear velocity (mm/s, rows 0-2) and angular velocity
+    /// (rad/s, rows 3-5).
+    pub fn jacobian(&self, q: &Joints) -> Matrix6<f64> {
+        let frames = self.link_frames(q);
+        let tip = frames.tool.translation.vector;
+        let mut j = Matrix6::zeros();
+        for i in 0..DOF {
+            let frame = &frames.frames[i];
+            let axis = frame.rotation * nalgebra::Vector3::z();
+            let lever = tip - frame.translation.vector;
+            j.fixed_view_mut::<3, 1>(0, i)
+                .copy_from(&axis.cross(&lever));
+            j.fixed_view_mut::<3, 1>(3, i).copy_from(&axis);
+        }
+        j
+    }
+
+    /// The characteristic length (mm) that makes the Jacobian dimensionless: the two long links,
+    /// `a2 + a3`. Linear rows are divided by it before singular values are compared.
+    pub fn characteristic_length(&self) -> f64 {
+        self.dh()[1].a + self.dh()[2].a
+    }
+
+    /// How far `q` is from a singularity: the smallest singular value of the Jacobian with its
+    /// linear rows divided by [`Robot::characteristic_length`]. 0 on a singularity; about 0.1
+    /// to 1 in the open workspace.
+    pub fn singularity_measure(&self, q: &Joints) -> f64 {
+        self.scaled_jacobian(q).singular_values().min()
+    }
+
+    /// The joint velocities that produce `twist` at `q`. Away from singularities this is the
+    /// exact inverse; where the smallest scaled singular value `s` is below
+    /// [`DAMPING_THRESHOLD`] it is damped least squares with
+    /// `lambda^2 = (1 - (s / threshold)^2) * MAX_DAMPING^2`, so the velocities stay bounded
+    /// through a singularity.
+    pub fn joint_velocities(&self, q: &Joints, twist: &Twist) -> DampedVelocities {
+        let scale = self.characteristic_length();
+        let js = self.scaled_jacobian(q);
+        let mut scaled_twist = *twist;
+        for k in 0..3 {
+            scaled_twist[k] /= scale;
+        }
+        let svd = SVD::new(js, true, true);
+        let sigma_min = svd.singular_values.min();
+        let lambda_sq = if sigma_min < DAMPING_THRESHOLD {
+            (1.0 - (sigma_min / DAMPING_THRESHOLD).powi(2)) * MAX_DAMPING * MAX_DAMPING
+        } else {
+            0.0
+        };
+        let mut qd = Joints::zeros();
+        if let (Some(u), Some(v_t)) = (svd.u, svd.v_t) {
+            for k in 0..DOF {
+                let s = svd.singular_values[k];
+                let gain = if lambda_sq == 0.0 {
+                    if s > 0.0 { 1.0 / s } else { 0.0 }
+                } else {
+                    s / (s * s + lambda_sq)
+                };
+                let along = u.column(k).dot(&scaled_twist) * gain;
+                qd += v_t.row(k).transpose() * along;
+            }
+        }
+        DampedVelocities {
+            qd,
+            sigma_min,
+            damping: lambda_sq.sqrt(),
+        }
+    }
+
+    fn scaled_jacobian(&self, q: &Joints) -> Matrix6<f64> {
+        let mut j = self.jacobian(q);
+        let scale = self.characteristic_length();
+        for k in 0..3 {
+            j.row_mut(k).unscale_mut(scale);
+        }
+        j
+    }
+}

@@ -1,0 +1,8 @@
+//! Integration tests, built as one binary: kinematics properties and the `arm` command line.
+
+// A failing check in a test is a panic; helpers here fail the same way.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+mod common;
+mod euler;
+mod kinematics;
