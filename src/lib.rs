@@ -2,7 +2,8 @@
 //!
 //! The pipeline (see `ARCHITECTURE.md`): source, syntax, AST, elaboration, mission, static
 //! check, trajectory plan, execution on the arm or the simulator. Under it all lie
-//! [`geometry`] and [`robot`] (the arm's model and kinematics); The command line sits on top.
+//! [`geometry`] and [`robot`] (the arm's model and kinematics); [`cli`] sits on top.
 
+pub mod cli;
 pub mod geometry;
 pub mod robot;

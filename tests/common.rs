@@ -1,5 +1,7 @@
 //! Helpers shared by the integration tests.
 
+use std::process::{Command, Output};
+
 use armscript::robot::{Joints, Robot};
 use nalgebra::Isometry3;
 use rand::RngExt;
@@ -21,4 +23,28 @@ pub(crate) fn pose_error(a: &Isometry3<f64>, b: &Isometry3<f64>) -> (f64, f64) {
     let rel = a.rotation.inverse() * b.rotation;
     let rad = 2.0 * rel.imag().norm().atan2(rel.scalar().abs());
     (mm, rad)
+}
+
+/// Runs the `arm` binary with `args`.
+pub(crate) fn arm(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_arm"))
+        .args(args)
+        .env("NO_COLOR", "1")
+        .output()
+        .expect("the arm binary runs")
+}
+
+/// The exit code of a finished `arm` run.
+pub(crate) fn code(output: &Output) -> i32 {
+    output.status.code().expect("arm exited normally")
+}
+
+/// stdout of a run parsed as one JSON value.
+pub(crate) fn json(output: &Output) -> serde_json::Value {
+    serde_json::from_slice(&output.stdout).unwrap_or_else(|e| {
+        panic!(
+            "stdout is not one JSON value ({e}): {}",
+            String::from_utf8_lossy(&output.stdout)
+        )
+    })
 }

@@ -1,0 +1,70 @@
+//! The `arm` command line: argument parsing, dispatch, and the one place errors become exit
+//! codes (0 success, 1 a negative answer such as an unreachable pose, 2 usage or I/O errors).
+
+mod kinematics;
+mod output;
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+/// armscript: program the ZJU-I 6-DoF arm.
+#[derive(Debug, Parser)]
+#[command(name = "arm", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Forward kinematics: the tool pose for six joint angles (deg).
+    #[command(allow_negative_numbers = true)]
+    Fk(kinematics::FkArgs),
+    /// Inverse kinematics: every joint solution within limits for a tool pose (mm, deg).
+    #[command(allow_negative_numbers = true)]
+    Ik(kinematics::IkArgs),
+}
+
+/// How a command ended, when it did not succeed.
+#[derive(Debug)]
+pub(crate) enum Failure {
+    /// The command ran and the answer is negative (exit 1); its message is already printed.
+    Negative,
+    /// Output could not be written (exit 2), e.g. a closed pipe.
+    Io(std::io::Error),
+}
+
+/// Runs the command line and returns the process exit code.
+pub fn run() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            // Help and version go to stdout with code 0, usage errors to stderr with code 2.
+            let _ = e.print();
+            return ExitCode::from(u8::try_from(e.exit_code()).unwrap_or(2));
+        }
+    };
+    let result = match &cli.command {
+        Command::Fk(args) => kinematics::fk(args),
+        Command::Ik(args) => kinematics::ik(args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(Failure::Negative) => ExitCode::from(1),
+        Err(Failure::Io(e)) if e.kind() == std::io::ErrorKind::BrokenPipe => ExitCode::SUCCESS,
+        Err(Failure::Io(e)) => {
+            eprintln!("error: cannot write the output: {e}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+/// Parses a command-line number that must be finite (`nan` and `inf` are refused).
+fn finite_number(text: &str) -> Result<f64, String> {
+    match text.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        Ok(_) => Err("must be a finite number".to_string()),
+        Err(_) => Err("not a number (write e.g. 90 or -30.5)".to_string()),
+    }
+}

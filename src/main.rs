@@ -1,0 +1,5 @@
+//! The `arm` command.
+
+fn main() -> std::process::ExitCode {
+    armscript::cli::run()
+}
