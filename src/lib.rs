@@ -4,6 +4,10 @@
 //! check, trajectory plan, execution on the arm or the simulator. Under it all lie
 //! [`geometry`] and [`robot`] (the arm's model and kinematics); [`cli`] sits on top.
 
+pub mod check;
 pub mod cli;
+pub mod diagnostic;
 pub mod geometry;
+pub mod lang;
 pub mod robot;
+pub mod world;

@@ -179,6 +179,28 @@ fn branch_labels_mean_what_the_docs_say() {
 }
 
 #[test]
+fn branch_of_a_state_matches_the_label_ik_gives_it() {
+    let robot = Robot::zju1();
+    let mut rng = ChaCha8Rng::seed_from_u64(13);
+    for _ in 0..3000 {
+        let q = random_joints(&robot, &mut rng);
+        let solutions = robot.ik(&robot.fk(&q)).expect("reachable");
+        let s = solutions
+            .iter()
+            .find(|s| (s.joints - q).amax() < 1e-7)
+            .expect("q is a solution");
+        let (branch, singular) = robot.branch_of(&q);
+        assert!(
+            branch.matches(s.branch, singular),
+            "{q}: {branch} vs {}",
+            s.branch
+        );
+    }
+    let (_, singular) = robot.branch_of(&Joints::zeros());
+    assert!(singular.shoulder && singular.elbow && !singular.wrist);
+}
+
+#[test]
 fn the_lab_pose_is_right_up_noflip() {
     let robot = Robot::zju1();
     let a = pose_from_xyz_euler([370.0, -90.0, 115.0], [PI, 0.0, -FRAC_PI_2]);
@@ -499,7 +521,14 @@ fn custom_robots_are_validated() {
     let robot = Robot::zju1();
     let mut dh = *robot.dh();
     dh[3].a = 5.0;
-    let err = Robot::new("bent", dh, *robot.limits(), Isometry3::identity()).unwrap_err();
+    let err = Robot::new(
+        "bent",
+        dh,
+        *robot.limits(),
+        Isometry3::identity(),
+        *robot.suction(),
+    )
+    .unwrap_err();
     assert!(err.to_string().contains("joint 4"), "{err}");
     let mut limits = *robot.limits();
     limits[2].min = limits[2].max;

@@ -1,6 +1,7 @@
 //! The `arm` command line: argument parsing, dispatch, and the one place errors become exit
 //! codes (0 success, 1 a negative answer such as an unreachable pose, 2 usage or I/O errors).
 
+mod check;
 mod kinematics;
 mod output;
 
@@ -24,6 +25,8 @@ enum Command {
     /// Inverse kinematics: every joint solution within limits for a tool pose (mm, deg).
     #[command(allow_negative_numbers = true)]
     Ik(kinematics::IkArgs),
+    /// Check task scripts statically: syntax, names, units, reach, joint limits.
+    Check(check::CheckArgs),
 }
 
 /// How a command ended, when it did not succeed.
@@ -31,8 +34,19 @@ enum Command {
 pub(crate) enum Failure {
     /// The command ran and the answer is negative (exit 1); its message is already printed.
     Negative,
+    /// A usage or input error (exit 2); its message is already printed.
+    Usage,
     /// Output could not be written (exit 2), e.g. a closed pipe.
     Io(std::io::Error),
+}
+
+/// Reads scripts from the file system: the one place the language touches files.
+struct FsLoader;
+
+impl crate::lang::Loader for FsLoader {
+    fn load(&self, path: &std::path::Path) -> std::io::Result<String> {
+        std::fs::read_to_string(path)
+    }
 }
 
 /// Runs the command line and returns the process exit code.
@@ -48,10 +62,12 @@ pub fn run() -> ExitCode {
     let result = match &cli.command {
         Command::Fk(args) => kinematics::fk(args),
         Command::Ik(args) => kinematics::ik(args),
+        Command::Check(args) => check::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(Failure::Negative) => ExitCode::from(1),
+        Err(Failure::Usage) => ExitCode::from(2),
         Err(Failure::Io(e)) if e.kind() == std::io::ErrorKind::BrokenPipe => ExitCode::SUCCESS,
         Err(Failure::Io(e)) => {
             eprintln!("error: cannot write the output: {e}");

@@ -98,6 +98,16 @@ impl Branch {
     }
 }
 
+impl Branch {
+    /// Whether two states can be on one branch: each part agrees, or one of them lies on that
+    /// part's singularity (where both labels meet).
+    pub fn compatible(self, own: Singularities, other: Branch, others: Singularities) -> bool {
+        (own.shoulder || others.shoulder || self.shoulder == other.shoulder)
+            && (own.elbow || others.elbow || self.elbow == other.elbow)
+            && (own.wrist || others.wrist || self.wrist == other.wrist)
+    }
+}
+
 impl Shoulder {
     /// The other side.
     #[must_use]

@@ -22,4 +22,5 @@ pub use ik::{BranchMiss, IkError, IkReport, IkSolution, IkSolutions, MAX_SOLUTIO
 pub use jacobian::{DAMPING_THRESHOLD, DampedVelocities, MAX_DAMPING, Twist};
 pub use model::{
     DOF, DhLink, JointLimits, Joints, LIMIT_TOLERANCE, MAX_FULL_TURN_JOINTS, Robot, RobotError,
+    SuctionCup,
 };

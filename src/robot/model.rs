@@ -67,6 +67,18 @@ impl JointLimits {
     }
 }
 
+/// The suction cup's capture rule: a block is picked up when the suction is switched on and
+/// all three hold (as the course simulator models it).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SuctionCup {
+    /// Largest angle between the cup's axis and the block's suction axis, rad.
+    pub max_tilt: f64,
+    /// Largest horizontal distance from the cup to the block's suction centre, mm.
+    pub max_offset: f64,
+    /// Largest distance from the cup to the block's top surface, mm.
+    pub max_gap: f64,
+}
+
 /// A robot model cannot be built from these parameters.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 #[non_exhaustive]
@@ -119,6 +131,7 @@ pub struct Robot {
     dh: [DhLink; DOF],
     limits: [JointLimits; DOF],
     tool: Isometry3<f64>,
+    suction: SuctionCup,
     /// `Rx(alpha_i)` for each link, cached for forward kinematics.
     pub(crate) twist: [UnitQuaternion<f64>; DOF],
     /// `(cos alpha_i, sin alpha_i)` for each link, cached for inverse kinematics.
@@ -140,6 +153,7 @@ impl Robot {
         dh: [DhLink; DOF],
         limits: [JointLimits; DOF],
         tool: Isometry3<f64>,
+        suction: SuctionCup,
     ) -> Result<Robot, RobotError> {
         let structure = validate_structure(&dh)?;
         validate_limits(&limits)?;
@@ -151,6 +165,7 @@ impl Robot {
             dh,
             limits,
             tool,
+            suction,
             twist,
             alpha_cs,
             tool_is_identity: tool == Isometry3::identity(),
@@ -195,6 +210,11 @@ impl Robot {
     /// The tool pose relative to frame 6.
     pub fn tool(&self) -> &Isometry3<f64> {
         &self.tool
+    }
+
+    /// The suction cup's capture rule.
+    pub fn suction(&self) -> &SuctionCup {
+        &self.suction
     }
 
     /// Whether every joint of `q` is within its position limits.

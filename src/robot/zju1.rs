@@ -7,7 +7,7 @@ use std::f64::consts::FRAC_PI_2;
 
 use nalgebra::Isometry3;
 
-use super::model::{DOF, DhLink, JointLimits, Robot};
+use super::model::{DOF, DhLink, JointLimits, Robot, SuctionCup};
 
 /// Max joint speed of every ZJU-I joint, deg/s.
 const MAX_SPEED_DEG: f64 = 100.0;
@@ -25,6 +25,14 @@ const DH: [DhLink; DOF] = [
     DhLink { a: 0.0, alpha: 0.0, d: 85.5, theta_offset: 0.0 },
 ];
 
+/// The course simulator's capture rule: cup axis within 5 deg of the block's suction axis,
+/// within 20 mm of its centre horizontally, at most 5 mm from its top surface.
+const SUCTION: SuctionCup = SuctionCup {
+    max_tilt: 5.0 * std::f64::consts::PI / 180.0,
+    max_offset: 20.0,
+    max_gap: 5.0,
+};
+
 /// Position limits, deg, joint 1 first.
 const RANGE_DEG: [f64; DOF] = [200.0, 90.0, 120.0, 150.0, 150.0, 180.0];
 
@@ -37,7 +45,7 @@ impl Robot {
             max_velocity: MAX_SPEED_DEG.to_radians(),
             max_acceleration: MAX_ACCEL_DEG.to_radians(),
         });
-        match Robot::new("ZJU-I", DH, limits, Isometry3::identity()) {
+        match Robot::new("ZJU-I", DH, limits, Isometry3::identity(), SUCTION) {
             Ok(robot) => robot,
             // The table above is a constant that `zju1_model_is_valid` builds in every test run.
             Err(e) => unreachable!("the ZJU-I model is invalid: {e}"),

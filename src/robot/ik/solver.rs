@@ -450,6 +450,49 @@ impl Robot {
     }
 }
 
+impl Robot {
+    /// The branch a joint state lies on, labelled as [`Robot::ik`] labels its solutions, and
+    /// the singularities it lies on (where the neighbouring branch's label also applies).
+    pub fn branch_of(&self, q: &Joints) -> (Branch, Singularities) {
+        let dh = self.dh();
+        let st = self.structure;
+        let frames = self.link_frames(q).frames;
+        let p5 = frames[5].translation.vector;
+        let x1 = frames[1].rotation * Vector3::x();
+        let r = (p5.x * p5.x + p5.y * p5.y).sqrt();
+        // Facing: the arm's x1 axis points toward the wrist centre (cos(t1 - phi) >= 0).
+        let ahead = x1.x * p5.x + x1.y * p5.y;
+        let facing_sign = if ahead >= 0.0 { 1.0 } else { -1.0 };
+        let shoulder = if facing_sign > 0.0 {
+            st.facing
+        } else {
+            st.facing.other()
+        };
+        let s3 = (q[2] + dh[2].theta_offset).sin();
+        let up_sign = -st.s_alpha1 * facing_sign;
+        let s5 = (q[4] + dh[4].theta_offset).sin();
+        let branch = Branch {
+            shoulder,
+            elbow: if s3 * up_sign >= 0.0 {
+                Elbow::Up
+            } else {
+                Elbow::Down
+            },
+            wrist: if s5 >= 0.0 {
+                Wrist::NoFlip
+            } else {
+                Wrist::Flip
+            },
+        };
+        let singular = Singularities {
+            shoulder: r > 0.0 && ahead.abs() / r < SNAP_SINE,
+            elbow: s3.abs() < SNAP_SINE,
+            wrist: s5.abs() < WRIST_SINGULAR_SINE,
+        };
+        (branch, singular)
+    }
+}
+
 /// `Rz(theta) * Rx(alpha)` from `cos theta`, `sin theta` and `(cos alpha, sin alpha)`.
 #[inline]
 fn dh_rotation(c: f64, s: f64, (ca, sa): (f64, f64)) -> Matrix3<f64> {

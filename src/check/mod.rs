@@ -1,0 +1,62 @@
+//! Static checks on a mission, before any trajectory exists: every target resolved to a joint
+//! state within limits (and on the requested or required branch), `fly` only where the arm can
+//! fly through, `suction on` only where a block can be taken.
+//!
+//! Pure: the mission and robot in, diagnostics and the resolved joint states out.
+
+mod fly;
+mod resolve;
+
+use crate::diagnostic::Diagnostics;
+use crate::lang::mission::Mission;
+use crate::robot::{Branch, Joints, Robot};
+
+/// A motion with its joint states.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ResolvedMove {
+    /// Where it starts.
+    pub start: Joints,
+    /// The via points, solved in order.
+    pub via: Vec<Joints>,
+    /// Where it ends.
+    pub end: Joints,
+    /// For a line: the branch it starts on and must keep.
+    pub branch: Option<Branch>,
+}
+
+/// One instruction with what the checker resolved for it.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Step {
+    /// A motion.
+    Move(ResolvedMove),
+    /// Suction on or off.
+    Suction(bool),
+    /// Hold still, seconds.
+    Wait(f64),
+    /// A log line.
+    Log(String),
+}
+
+/// The result of checking a mission.
+#[derive(Clone, Debug)]
+pub struct Checked {
+    /// Errors and warnings.
+    pub diagnostics: Diagnostics,
+    /// One entry per mission instruction: `None` where it could not be resolved.
+    pub steps: Vec<Option<Step>>,
+}
+
+impl Checked {
+    /// The steps, when every instruction was resolved.
+    pub fn complete_steps(&self) -> Option<Vec<&Step>> {
+        self.steps.iter().map(Option::as_ref).collect()
+    }
+}
+
+/// Checks `mission` for `robot`, starting from the joint state `start`.
+pub fn check(mission: &Mission, robot: &Robot, start: &Joints) -> Checked {
+    let mut diagnostics = Diagnostics::new();
+    fly::check(mission, &mut diagnostics);
+    let steps = resolve::resolve(mission, robot, start, &mut diagnostics);
+    Checked { diagnostics, steps }
+}

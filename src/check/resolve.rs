@@ -1,0 +1,343 @@
+//! Every motion's targets resolved to joint states, in order, from the start state: reach,
+//! joint limits, `conf(...)` branches, and lines that must stay on the branch they start on.
+//! The suction cup is followed along so that `suction on` with nothing to take is reported.
+
+use super::{ResolvedMove, Step};
+use crate::diagnostic::{Code, Diagnostic, Diagnostics};
+use crate::geometry::{Pose, rad_to_deg};
+use crate::lang::mission::{
+    Instruction, InstructionKind, Mission, Move, MoveKind, Target, Waypoint,
+};
+use crate::lang::value::short;
+use crate::robot::{Branch, IkError, Joints, Robot, Singularities};
+use crate::world::{Capture, World};
+
+/// A block released higher than this above what it lands on gets a warning (mm).
+const DROP_WARNING_MM: f64 = 5.0;
+
+/// Walks the mission and resolves every motion. Returns one step per instruction that could be
+/// resolved (`None` for one that could not).
+pub(super) fn resolve(
+    mission: &Mission,
+    robot: &Robot,
+    start: &Joints,
+    diagnostics: &mut Diagnostics,
+) -> Vec<Option<Step>> {
+    let mut q = *start;
+    let mut world = World::new(&mission.scene);
+    let mut tooled = robot.clone();
+    let mut steps = Vec::with_capacity(mission.instructions.len());
+    for instruction in &mission.instructions {
+        let step = match &instruction.kind {
+            InstructionKind::Move(mv) => {
+                if *tooled.tool() != mv.tool {
+                    tooled = robot.clone().with_tool(mv.tool);
+                }
+                match resolve_move(&tooled, mv, &q, instruction) {
+                    Ok(resolved) => {
+                        q = resolved.end;
+                        world.carry(&tooled.fk(&q));
+                        Some(Step::Move(resolved))
+                    }
+                    Err(d) => {
+                        diagnostics.push(d);
+                        None
+                    }
+                }
+            }
+            InstructionKind::Suction(on) => {
+                let tool = tooled.fk(&q);
+                if *on {
+                    if let Capture::Nothing(miss) = world.suction_on(&tool, robot.suction()) {
+                        diagnostics.push(nothing_to_take(
+                            robot,
+                            &world,
+                            miss.as_ref(),
+                            instruction,
+                        ));
+                    }
+                } else if let Some((block, fall)) = world.suction_off(&tool) {
+                    if fall > DROP_WARNING_MM {
+                        let name = &world.blocks[block].name;
+                        let d = Diagnostic::warning(
+                            Code::Suction,
+                            instruction.span,
+                            format!(
+                                "`{name}` is released {} mm above what it lands on",
+                                short(fall)
+                            ),
+                        )
+                        .label("the block falls from here")
+                        .help("lower the cup onto the place before `suction off`")
+                        .called_from(&instruction.calls);
+                        diagnostics.push(d);
+                    }
+                }
+                Some(Step::Suction(*on))
+            }
+            InstructionKind::Wait(t) => Some(Step::Wait(*t)),
+            InstructionKind::Log(text) => Some(Step::Log(text.clone())),
+        };
+        steps.push(step);
+    }
+    steps
+}
+
+fn nothing_to_take(
+    robot: &Robot,
+    world: &World,
+    miss: Option<&crate::world::CaptureMiss>,
+    instruction: &Instruction,
+) -> Diagnostic {
+    let cup = robot.suction();
+    let d = Diagnostic::warning(
+        Code::Suction,
+        instruction.span,
+        "`suction on` with no block in reach of the cup",
+    )
+    .label("nothing to take here")
+    .called_from(&instruction.calls);
+    let Some(m) = miss else {
+        return d.help(
+            "the scene declares no free block; declare one with `block NAME at ... size ...`",
+        );
+    };
+    let name = &world.blocks[m.block].name;
+    let mut reasons = Vec::new();
+    if m.offset >= cup.max_offset {
+        reasons.push(format!(
+            "{} mm from its centre (at most {})",
+            short(m.offset),
+            short(cup.max_offset)
+        ));
+    }
+    if m.gap.abs() > cup.max_gap {
+        reasons.push(format!(
+            "{} mm {} its top (at most {})",
+            short(m.gap.abs()),
+            if m.gap >= 0.0 { "above" } else { "below" },
+            short(cup.max_gap)
+        ));
+    }
+    if m.tilt >= cup.max_tilt {
+        reasons.push(format!(
+            "tilted {} deg from its axis (at most {})",
+            short(rad_to_deg(m.tilt)),
+            short(rad_to_deg(cup.max_tilt))
+        ));
+    }
+    d.help(format!(
+        "the nearest block, `{name}`, is out of capture range: the cup is {}; move onto `top({name})` first",
+        reasons.join(", ")
+    ))
+}
+
+/// One motion's joint states.
+fn resolve_move(
+    robot: &Robot,
+    mv: &Move,
+    from: &Joints,
+    instruction: &Instruction,
+) -> Result<ResolvedMove, Diagnostic> {
+    let calls = &instruction.calls;
+    match mv.kind {
+        MoveKind::Joint => {
+            let mut at = *from;
+            let mut via = Vec::with_capacity(mv.via.len());
+            for point in &mv.via {
+                at = joint_target(robot, point, None, &at, "via point")
+                    .map_err(|d| d.called_from(calls))?;
+                via.push(at);
+            }
+            let conf = mv.conf.map(|(b, _)| b);
+            let end = joint_target(robot, &mv.target, conf, &at, "target")
+                .map_err(|d| d.called_from(calls))?;
+            Ok(ResolvedMove {
+                start: *from,
+                via,
+                end,
+                branch: None,
+            })
+        }
+        MoveKind::Linear => {
+            let (branch, singular) = robot.branch_of(from);
+            let (pose, wanted) = match mv.target.target {
+                Target::Pose(p) => (p, None),
+                Target::Joints(q) => {
+                    limits_of(robot, &q, &mv.target, "target").map_err(|d| d.called_from(calls))?;
+                    (robot.fk(&q), Some(q))
+                }
+            };
+            let end = line_end(robot, &pose, branch, singular, from, &mv.target)
+                .map_err(|d| d.called_from(calls))?;
+            if let Some(q) = wanted {
+                if (end - q).amax() > 1e-6 {
+                    let d = Diagnostic::error(
+                        Code::Branch,
+                        mv.target.span,
+                        "the line reaches this pose in another joint configuration",
+                    )
+                    .label(format!("the line ends at {}", joints_text(&end)))
+                    .help("a line ends on the branch it starts on; reach these joints with `moveJ`")
+                    .called_from(calls);
+                    return Err(d);
+                }
+            }
+            Ok(ResolvedMove {
+                start: *from,
+                via: Vec::new(),
+                end,
+                branch: Some(branch),
+            })
+        }
+    }
+}
+
+/// A joint-move target: joints checked against the limits, or a pose solved nearest `from`
+/// (on the `conf` branch when given).
+fn joint_target(
+    robot: &Robot,
+    point: &Waypoint,
+    conf: Option<Branch>,
+    from: &Joints,
+    what: &str,
+) -> Result<Joints, Diagnostic> {
+    match point.target {
+        Target::Joints(q) => {
+            limits_of(robot, &q, point, what)?;
+            Ok(q)
+        }
+        Target::Pose(pose) => {
+            let solved = match conf {
+                Some(b) => robot.ik_on_branch(&pose, b, from),
+                None => robot.ik_nearest(&pose, from),
+            };
+            solved
+                .map(|s| s.joints)
+                .map_err(|e| ik_diagnostic(&e, point, &pose, what))
+        }
+    }
+}
+
+/// A line's end on the branch it starts on.
+fn line_end(
+    robot: &Robot,
+    pose: &Pose,
+    branch: Branch,
+    singular: Singularities,
+    from: &Joints,
+    point: &Waypoint,
+) -> Result<Joints, Diagnostic> {
+    let report = robot
+        .ik_report(pose, from)
+        .map_err(|e| ik_diagnostic(&e, point, pose, "target"))?;
+    if let Some(e) = report.error() {
+        return Err(ik_diagnostic(&e, point, pose, "target"));
+    }
+    let found = report.solutions.nearest_where(robot, from, |s| {
+        branch.compatible(singular, s.branch, s.singular)
+    });
+    if let Some(s) = found {
+        return Ok(s.joints);
+    }
+    let others: Vec<String> = report
+        .solutions
+        .iter()
+        .map(|s| s.branch.to_string())
+        .collect();
+    let why = report
+        .misses
+        .iter()
+        .find(|(b, _)| *b == branch)
+        .map_or_else(String::new, |(_, m)| format!(": {m}"));
+    Err(Diagnostic::error(
+        Code::Branch,
+        point.span,
+        format!("the line cannot end on the branch it starts on ({branch})"),
+    )
+    .label(format!("not reachable on {branch}{why}"))
+    .help(format!(
+        "the pose is reachable only as {}; get there with `moveJ`, or start the line from \
+         another configuration",
+        others.join(", ")
+    )))
+}
+
+/// Joints within limits, or the error naming the joint.
+fn limits_of(robot: &Robot, q: &Joints, point: &Waypoint, what: &str) -> Result<(), Diagnostic> {
+    match robot.first_limit_violation(q) {
+        None => Ok(()),
+        Some((i, value, limit)) => {
+            let l = robot.limits()[i];
+            Err(Diagnostic::error(
+                Code::Limit,
+                point.span,
+                format!("this {what} puts joint {} beyond its limit", i + 1),
+            )
+            .label(format!(
+                "joint {} = {} deg; its limit is {} deg",
+                i + 1,
+                short(rad_to_deg(value)),
+                short(rad_to_deg(limit))
+            ))
+            .help(format!(
+                "joint {} moves between {} and {} deg",
+                i + 1,
+                short(rad_to_deg(l.min)),
+                short(rad_to_deg(l.max))
+            )))
+        }
+    }
+}
+
+/// The diagnostic for a pose IK cannot solve.
+fn ik_diagnostic(e: &IkError, point: &Waypoint, pose: &Pose, what: &str) -> Diagnostic {
+    let shown = crate::lang::value::Value::Pose(*pose).to_string();
+    match e {
+        IkError::OutOfReach { .. } | IkError::NotFinite => Diagnostic::error(
+            Code::Reach,
+            point.span,
+            format!("the arm cannot reach this {what}"),
+        )
+        .label(e.to_string())
+        .help(format!("{shown} is out of the arm's reach; bring it closer to the base or change its orientation")),
+        IkError::JointLimit {
+            joint,
+            needed,
+            limit,
+            branch,
+        } => Diagnostic::error(
+            Code::Limit,
+            point.span,
+            format!("no joint solution for this {what} within the limits"),
+        )
+        .label(format!("closest is branch {branch}"))
+        .help(format!(
+            "joint {joint} would need {} deg; its limit is {} deg",
+            short(rad_to_deg(*needed)),
+            short(rad_to_deg(*limit))
+        )),
+        IkError::BranchUnavailable {
+            wanted,
+            miss,
+            available,
+        } => {
+            let list: Vec<String> = available.iter().map(ToString::to_string).collect();
+            let why = miss.to_string();
+            Diagnostic::error(
+                Code::Branch,
+                point.span,
+                format!("this {what} has no solution on branch {wanted}"),
+            )
+            .label(why)
+            .help(format!(
+                "reachable branches: {}; pick one with `conf(...)`, or leave `conf` out",
+                list.join(", ")
+            ))
+        }
+    }
+}
+
+fn joints_text(q: &Joints) -> String {
+    crate::lang::value::Value::Joints(*q).to_string()
+}

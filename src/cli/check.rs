@@ -1,0 +1,183 @@
+//! `arm check FILE...`: elaborate and check task scripts, print diagnostics and a summary.
+
+use std::io::IsTerminal;
+use std::path::PathBuf;
+
+use clap::{Args, ValueEnum};
+use serde_json::json;
+
+use super::Failure;
+use super::output::{print, print_json};
+use crate::check::check;
+use crate::diagnostic::Diagnostic;
+use crate::diagnostic::render::{Style, render, to_json};
+use crate::lang::source::SourceMap;
+use crate::robot::{Joints, Robot};
+
+/// Output format of `arm check`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub(crate) enum Format {
+    /// Diagnostics drawn for people, and a summary line.
+    Text,
+    /// One JSON object.
+    Json,
+}
+
+/// Arguments of `arm check`.
+#[derive(Debug, Args)]
+pub(crate) struct CheckArgs {
+    /// Task scripts (`.arm`) to check.
+    #[arg(required = true, value_name = "FILE")]
+    files: Vec<PathBuf>,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = Format::Text)]
+    format: Format,
+    /// The joint state the mission starts from (default: the zero position), in degrees,
+    /// e.g. "j(0, 30, 60, 0, -30, 0)".
+    #[arg(long, value_name = "JOINTS", allow_hyphen_values = true)]
+    from: Option<String>,
+}
+
+/// One file's result.
+struct FileResult {
+    sources: SourceMap,
+    diagnostics: Vec<Diagnostic>,
+    motions: usize,
+}
+
+pub(crate) fn run(args: &CheckArgs) -> Result<(), Failure> {
+    let robot = Robot::zju1();
+    let start = match &args.from {
+        None => Joints::zeros(),
+        Some(text) => start_state(text, &robot)?,
+    };
+    let mut results = Vec::new();
+    let mut unreadable = false;
+    for path in &args.files {
+        match crate::lang::load(path, &super::FsLoader, &robot) {
+            Ok(loaded) => {
+                let checked = check(&loaded.mission, &robot, &start);
+                let mut all = loaded.diagnostics;
+                all.extend(checked.diagnostics);
+                let diagnostics = all.sorted().into_iter().cloned().collect();
+                results.push(FileResult {
+                    sources: loaded.sources,
+                    diagnostics,
+                    motions: loaded.mission.motion_count(),
+                });
+            }
+            Err(e) => {
+                eprintln!("error: cannot read {}: {e}", path.display());
+                unreadable = true;
+            }
+        }
+    }
+    let errors: usize = results
+        .iter()
+        .map(|r| r.diagnostics.iter().filter(|d| d.is_error()).count())
+        .sum();
+    let warnings: usize = results
+        .iter()
+        .map(|r| r.diagnostics.iter().filter(|d| !d.is_error()).count())
+        .sum();
+    let motions: usize = results.iter().map(|r| r.motions).sum();
+    match args.format {
+        Format::Json => {
+            let list: Vec<serde_json::Value> = results
+                .iter()
+                .flat_map(|r| {
+                    r.diagnostics
+                        .iter()
+                        .map(|d| serde_json::to_value(to_json(d, &r.sources)).unwrap_or_default())
+                })
+                .collect();
+            print_json(&json!({
+                "ok": errors == 0 && !unreadable,
+                "motions": motions,
+                "errors": errors,
+                "warnings": warnings,
+                "diagnostics": list,
+            }))?;
+        }
+        Format::Text => {
+            let style = if std::io::stdout().is_terminal() && std::env::var_os("NO_COLOR").is_none()
+            {
+                Style::Colour
+            } else {
+                Style::Plain
+            };
+            let mut text = String::new();
+            for r in &results {
+                let refs: Vec<&Diagnostic> = r.diagnostics.iter().collect();
+                text.push_str(&render(&refs, &r.sources, style, 100));
+            }
+            text.push_str(&summary(
+                &args.files,
+                results.len(),
+                motions,
+                errors,
+                warnings,
+            ));
+            text.push('\n');
+            print(&text)?;
+        }
+    }
+    if unreadable {
+        Err(Failure::Usage)
+    } else if errors > 0 {
+        Err(Failure::Negative)
+    } else {
+        Ok(())
+    }
+}
+
+/// `scripts/lab5_stack.arm: ok, 22 motions, 1 warning`.
+fn summary(
+    files: &[PathBuf],
+    checked: usize,
+    motions: usize,
+    errors: usize,
+    warnings: usize,
+) -> String {
+    let plural = |n: usize, word: &str| format!("{n} {word}{}", if n == 1 { "" } else { "s" });
+    let what = match files {
+        [one] => one.display().to_string(),
+        _ => plural(checked, "file"),
+    };
+    let verdict = if errors == 0 {
+        "ok".to_string()
+    } else {
+        plural(errors, "error")
+    };
+    let mut parts = vec![verdict, plural(motions, "motion")];
+    if warnings > 0 {
+        parts.push(plural(warnings, "warning"));
+    }
+    format!("{what}: {}", parts.join(", "))
+}
+
+/// The `--from` joint state: a `j(...)` expression within the limits.
+fn start_state(text: &str, robot: &Robot) -> Result<Joints, Failure> {
+    let fail = |message: String| {
+        eprintln!("error: --from {text:?}: {message}");
+        Failure::Usage
+    };
+    match crate::lang::evaluate(text, robot) {
+        Ok(crate::lang::value::Value::Joints(q)) => {
+            if let Some((i, value, limit)) = robot.first_limit_violation(&q) {
+                return Err(fail(format!(
+                    "joint {} = {} deg is beyond its limit of {} deg",
+                    i + 1,
+                    crate::lang::value::short(value.to_degrees()),
+                    crate::lang::value::short(limit.to_degrees())
+                )));
+            }
+            Ok(q)
+        }
+        Ok(other) => Err(fail(format!(
+            "expected joints such as \"j(0, 30, 60, 0, -30, 0)\", found {}",
+            other.kind()
+        ))),
+        Err(message) => Err(fail(message)),
+    }
+}

@@ -1,0 +1,285 @@
+//! Diagnostics: what every stage reports, pointing at the exact span and saying how to fix it.
+//!
+//! Stages build [`Diagnostic`] values (pure data); [`render`] turns them into miette's graphical
+//! report or into the JSON the CLI prints.
+
+pub mod render;
+
+use std::fmt;
+
+use crate::lang::source::Span;
+
+/// How bad a finding is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Severity {
+    /// Something a user may want to know; the mission still runs.
+    Warning,
+    /// The mission cannot run as written.
+    Error,
+}
+
+impl Severity {
+    /// `error` or `warning`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Severity::Error => "error",
+            Severity::Warning => "warning",
+        }
+    }
+}
+
+/// Stable diagnostic codes: tools and tests match on these, so they never change meaning.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum Code {
+    /// The text does not parse.
+    Syntax,
+    /// A quantity has no unit, or the wrong one.
+    Unit,
+    /// A value of the wrong kind (a length where a pose belongs).
+    Type,
+    /// A name that is not bound here.
+    Name,
+    /// A name bound twice in one scope.
+    Rebind,
+    /// A call with the wrong number of arguments.
+    Arity,
+    /// A procedure that calls itself.
+    Recursion,
+    /// An import that is missing, cyclic, or not a declaration file.
+    Import,
+    /// A value outside what it may be (a negative duration, a fractional count).
+    Range,
+    /// A motion option that does not apply, or is given twice.
+    Option,
+    /// A scene declaration that cannot be (a tilted block, a negative size).
+    Scene,
+    /// A pose the arm cannot reach.
+    Reach,
+    /// A joint beyond its limit.
+    Limit,
+    /// A requested or required IK branch that has no solution.
+    Branch,
+    /// `fly` where the arm cannot fly through.
+    Fly,
+    /// `suction on` with no block in reach of the cup.
+    Suction,
+    /// A name bound and never used.
+    Unused,
+    /// A file that cannot be read.
+    Io,
+    /// The mission is larger than the tool will expand.
+    TooLarge,
+}
+
+impl Code {
+    /// The code as printed, e.g. `arm::unit`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Code::Syntax => "arm::syntax",
+            Code::Unit => "arm::unit",
+            Code::Type => "arm::type",
+            Code::Name => "arm::name",
+            Code::Rebind => "arm::rebind",
+            Code::Arity => "arm::arity",
+            Code::Recursion => "arm::recursion",
+            Code::Import => "arm::import",
+            Code::Range => "arm::range",
+            Code::Option => "arm::option",
+            Code::Scene => "arm::scene",
+            Code::Reach => "arm::reach",
+            Code::Limit => "arm::limit",
+            Code::Branch => "arm::branch",
+            Code::Fly => "arm::fly",
+            Code::Suction => "arm::suction",
+            Code::Unused => "arm::unused",
+            Code::Io => "arm::io",
+            Code::TooLarge => "arm::too-large",
+        }
+    }
+}
+
+impl fmt::Display for Code {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// A span with a short text shown under it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Label {
+    /// Where.
+    pub span: Span,
+    /// What about it (may be empty).
+    pub text: String,
+}
+
+/// One finding: a code, a message, the span it is about, and how to fix it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Diagnostic {
+    /// Error or warning.
+    pub severity: Severity,
+    /// Stable code.
+    pub code: Code,
+    /// One sentence saying what is wrong.
+    pub message: String,
+    /// The span the finding is about, with its label.
+    pub primary: Label,
+    /// Other spans that explain it (in the same or another file).
+    pub secondary: Vec<Label>,
+    /// How to fix it.
+    pub help: Option<String>,
+    /// The procedure calls the finding was reached through, outermost first.
+    pub call_sites: Vec<Span>,
+}
+
+impl Diagnostic {
+    /// An error at `span`.
+    pub fn error(code: Code, span: Span, message: impl Into<String>) -> Diagnostic {
+        Diagnostic::new(Severity::Error, code, span, message)
+    }
+
+    /// A warning at `span`.
+    pub fn warning(code: Code, span: Span, message: impl Into<String>) -> Diagnostic {
+        Diagnostic::new(Severity::Warning, code, span, message)
+    }
+
+    fn new(severity: Severity, code: Code, span: Span, message: impl Into<String>) -> Diagnostic {
+        Diagnostic {
+            severity,
+            code,
+            message: message.into(),
+            primary: Label {
+                span,
+                text: String::new(),
+            },
+            secondary: Vec::new(),
+            help: None,
+            call_sites: Vec::new(),
+        }
+    }
+
+    /// Sets the text under the primary span.
+    #[must_use]
+    pub fn label(mut self, text: impl Into<String>) -> Diagnostic {
+        self.primary.text = text.into();
+        self
+    }
+
+    /// Adds an explaining span.
+    #[must_use]
+    pub fn with_secondary(mut self, span: Span, text: impl Into<String>) -> Diagnostic {
+        self.secondary.push(Label {
+            span,
+            text: text.into(),
+        });
+        self
+    }
+
+    /// Sets the help line.
+    #[must_use]
+    pub fn help(mut self, text: impl Into<String>) -> Diagnostic {
+        self.help = Some(text.into());
+        self
+    }
+
+    /// Records the procedure calls the finding came through.
+    #[must_use]
+    pub fn called_from(mut self, calls: &[Span]) -> Diagnostic {
+        self.call_sites = calls.to_vec();
+        self
+    }
+
+    /// Whether this is an error.
+    pub fn is_error(&self) -> bool {
+        self.severity == Severity::Error
+    }
+
+    /// Whether two diagnostics say the same thing about the same place (for de-duplication
+    /// when one procedure body is expanded several times).
+    pub fn same_finding(&self, other: &Diagnostic) -> bool {
+        self.code == other.code
+            && self.message == other.message
+            && self.primary.span.same_place(&other.primary.span)
+    }
+}
+
+/// Diagnostics gathered by one run, de-duplicated.
+#[derive(Clone, Debug, Default)]
+pub struct Diagnostics {
+    items: Vec<Diagnostic>,
+}
+
+impl Diagnostics {
+    /// No findings yet.
+    pub fn new() -> Diagnostics {
+        Diagnostics::default()
+    }
+
+    /// Adds a finding unless the same one is already there.
+    pub fn push(&mut self, d: Diagnostic) {
+        if !self.items.iter().any(|e| e.same_finding(&d)) {
+            self.items.push(d);
+        }
+    }
+
+    /// Adds every finding of `other`.
+    pub fn extend(&mut self, other: impl IntoIterator<Item = Diagnostic>) {
+        for d in other {
+            self.push(d);
+        }
+    }
+
+    /// Whether any finding is an error.
+    pub fn has_errors(&self) -> bool {
+        self.items.iter().any(Diagnostic::is_error)
+    }
+
+    /// Number of errors.
+    pub fn error_count(&self) -> usize {
+        self.items.iter().filter(|d| d.is_error()).count()
+    }
+
+    /// Number of warnings.
+    pub fn warning_count(&self) -> usize {
+        self.items.len() - self.error_count()
+    }
+
+    /// The findings, in the order found.
+    pub fn iter(&self) -> std::slice::Iter<'_, Diagnostic> {
+        self.items.iter()
+    }
+
+    /// The findings sorted by file and position (errors and warnings interleaved).
+    pub fn sorted(&self) -> Vec<&Diagnostic> {
+        let mut v: Vec<&Diagnostic> = self.items.iter().collect();
+        v.sort_by_key(|d| (d.primary.span.file, d.primary.span.start));
+        v
+    }
+
+    /// Number of findings.
+    pub fn len(&self) -> usize {
+        self.items.len()
+    }
+
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.items.is_empty()
+    }
+}
+
+impl<'a> IntoIterator for &'a Diagnostics {
+    type Item = &'a Diagnostic;
+    type IntoIter = std::slice::Iter<'a, Diagnostic>;
+    fn into_iter(self) -> Self::IntoIter {
+        self.items.iter()
+    }
+}
+
+impl IntoIterator for Diagnostics {
+    type Item = Diagnostic;
+    type IntoIter = std::vec::IntoIter<Diagnostic>;
+    fn into_iter(self) -> Self::IntoIter {
+        self.items.into_iter()
+    }
+}

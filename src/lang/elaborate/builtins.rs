@@ -1,0 +1,211 @@
+//! Built-in functions: `p`, `j`, `offset`, `above`, `reltool`, `fk`, `top`.
+
+use nalgebra::{Translation3, Vector3};
+
+use crate::lang::mission::Block;
+use crate::lang::source::Span;
+
+use super::scope::Item;
+use super::{Ctx, Elaborator, Reported};
+use crate::diagnostic::{Code, Diagnostic};
+use crate::geometry::{Pose, pose_from_xyz_euler, rotation_from_euler_xyz};
+use crate::lang::ast::{Call, Expr};
+use crate::lang::units::Dim;
+use crate::lang::value::Value;
+use crate::robot::Joints;
+
+/// The built-in functions with their signatures, for help lines.
+const BUILTINS: &[(&str, &str)] = &[
+    ("p", "p(x, y, z, rx, ry, rz)"),
+    ("j", "j(q1, q2, q3, q4, q5, q6)"),
+    ("offset", "offset(pose, dx, dy, dz)"),
+    ("above", "above(pose, height)"),
+    ("reltool", "reltool(pose, dx, dy, dz[, rx, ry, rz])"),
+    ("fk", "fk(joints)"),
+    ("top", "top(block)"),
+];
+
+/// Whether `name` is a built-in function.
+pub(super) fn is_builtin(name: &str) -> bool {
+    BUILTINS.iter().any(|(n, _)| *n == name)
+}
+
+impl Elaborator<'_> {
+    /// The value of a call in an expression: a built-in function.
+    pub(super) fn call_builtin(&mut self, call: &Call, ctx: &Ctx) -> Result<Value, Reported> {
+        let name = call.name.name.as_str();
+        let Some((_, signature)) = BUILTINS.iter().find(|(n, _)| *n == name) else {
+            return Err(self.not_a_function(call, ctx));
+        };
+        let arity_ok = match name {
+            "p" | "j" => call.args.len() == 6,
+            "offset" => call.args.len() == 4,
+            "above" => call.args.len() == 2,
+            "reltool" => call.args.len() == 4 || call.args.len() == 7,
+            _ => call.args.len() == 1,
+        };
+        if !arity_ok {
+            let d = Diagnostic::error(
+                Code::Arity,
+                call.span,
+                format!(
+                    "`{name}` takes {}, found {}",
+                    match name {
+                        "p" | "j" => "6 values",
+                        "offset" => "4 values",
+                        "above" => "2 values",
+                        "reltool" => "4 or 7 values",
+                        _ => "1 value",
+                    },
+                    call.args.len()
+                ),
+            )
+            .label("called here")
+            .help(format!("write `{signature}`"));
+            return Err(self.report_in(ctx, d));
+        }
+        let mut args = Vec::with_capacity(call.args.len());
+        for a in &call.args {
+            args.push((self.eval(a, ctx)?, a.span));
+        }
+        let (l, a) = (Dim::LENGTH, Dim::ANGLE);
+        match name {
+            "p" => {
+                let v = self.bare_all(&args, &[l, l, l, a, a, a], ctx)?;
+                Ok(Value::Pose(pose_from_xyz_euler(
+                    [v[0], v[1], v[2]],
+                    [v[3], v[4], v[5]],
+                )))
+            }
+            "j" => {
+                let v = self.bare_all(&args, &[a; 6], ctx)?;
+                Ok(Value::Joints(Joints::from_column_slice(&v)))
+            }
+            "offset" => {
+                let pose = self.pose_arg(&args[0], ctx)?;
+                let d = self.bare_all(&args[1..], &[l; 3], ctx)?;
+                Ok(Value::Pose(Translation3::new(d[0], d[1], d[2]) * pose))
+            }
+            "above" => {
+                let pose = self.pose_arg(&args[0], ctx)?;
+                let (v, s) = &args[1];
+                let h = self.quantity(v, *s, l, ctx)?;
+                Ok(Value::Pose(Translation3::new(0.0, 0.0, h) * pose))
+            }
+            "reltool" => {
+                let pose = self.pose_arg(&args[0], ctx)?;
+                let d = self.bare_all(&args[1..4], &[l; 3], ctx)?;
+                let r = if args.len() == 7 {
+                    self.bare_all(&args[4..], &[a; 3], ctx)?
+                } else {
+                    vec![0.0; 3]
+                };
+                let local = Pose::from_parts(
+                    Translation3::new(d[0], d[1], d[2]),
+                    rotation_from_euler_xyz(r[0], r[1], r[2]),
+                );
+                Ok(Value::Pose(pose * local))
+            }
+            "fk" => {
+                let (v, s) = &args[0];
+                let Value::Joints(q) = v else {
+                    return Err(self.wrong_kind(v, *s, "joints", ctx));
+                };
+                Ok(Value::Pose(self.robot.flange(q) * ctx.settings.tool))
+            }
+            _ => {
+                let (v, s) = &args[0];
+                let Value::Block(b) = v else {
+                    return Err(self.wrong_kind(v, *s, "a block", ctx));
+                };
+                let top = self.mission.scene.blocks.get(b.0).map(Block::top);
+                top.map(Value::Pose).ok_or(Reported)
+            }
+        }
+    }
+
+    /// Lengths and angles where bare numbers mean mm and deg, one per argument.
+    fn bare_all(
+        &mut self,
+        args: &[(Value, Span)],
+        dims: &[Dim],
+        ctx: &Ctx,
+    ) -> Result<Vec<f64>, Reported> {
+        args.iter()
+            .zip(dims)
+            .map(|((v, s), d)| self.bare(v, *s, *d, ctx))
+            .collect()
+    }
+
+    /// A pose argument.
+    fn pose_arg(&mut self, (v, span): &(Value, Span), ctx: &Ctx) -> Result<Pose, Reported> {
+        let span = *span;
+        match v {
+            Value::Pose(p) => Ok(*p),
+            Value::Joints(_) => {
+                let d = Diagnostic::error(Code::Type, span, "expected a pose, found joints")
+                    .label(format!("this is {v}"))
+                    .help("turn joints into their tool pose with `fk(...)`");
+                Err(self.report_in(ctx, d))
+            }
+            other => Err(self.wrong_kind(other, span, "a pose", ctx)),
+        }
+    }
+
+    /// The error for calling something that is not a built-in function.
+    fn not_a_function(&mut self, call: &Call, ctx: &Ctx) -> Reported {
+        let name = &call.name;
+        match self.lookup(&ctx.env, &name.name) {
+            Some(Item::Proc(_)) => {
+                let d = Diagnostic::error(
+                    Code::Type,
+                    call.span,
+                    format!("`{}` is a procedure; it gives no value", name.name),
+                )
+                .label("used as a value")
+                .help(format!(
+                    "call it on a line of its own: `{}(...)`",
+                    name.name
+                ));
+                self.report_in(ctx, d)
+            }
+            Some(Item::Value(v)) => {
+                let d = Diagnostic::error(
+                    Code::Type,
+                    name.span,
+                    format!("`{}` is {}, not a function", name.name, v.kind()),
+                )
+                .label("called here")
+                .help(format!(
+                    "the functions are {}",
+                    BUILTINS
+                        .iter()
+                        .map(|(_, s)| *s)
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ));
+                self.report_in(ctx, d)
+            }
+            None => {
+                let names: Vec<&str> = BUILTINS.iter().map(|(n, _)| *n).collect();
+                self.unknown_name(&ctx.env, name, &names)
+            }
+        }
+    }
+}
+
+/// Evaluates arguments of a scene triple `(a, b, c)` (bare numbers are mm).
+impl Elaborator<'_> {
+    pub(super) fn triple_lengths(
+        &mut self,
+        items: &[Expr; 3],
+        ctx: &Ctx,
+    ) -> Result<Vector3<f64>, Reported> {
+        let mut out = Vector3::zeros();
+        for (k, e) in items.iter().enumerate() {
+            let v = self.eval(e, ctx)?;
+            out[k] = self.bare(&v, e.span, Dim::LENGTH, ctx)?;
+        }
+        Ok(out)
+    }
+}

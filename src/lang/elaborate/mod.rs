@@ -1,0 +1,405 @@
+//! Elaboration: the AST of a script and its imports into one flat [`Mission`].
+//!
+//! Imports are resolved relative to the importing file and loaded through a [`Loader`] (the
+//! only I/O, supplied by the caller). `let` scopes, procedure calls (arity checked, recursion
+//! refused), `repeat` and `for` are expanded; settings are applied to the motions after them;
+//! every expression is evaluated with its units checked. Every error is reported with its span
+//! and the chain of calls it came through, and elaboration goes on to find the next one.
+
+mod builtins;
+mod eval;
+mod motion;
+mod scene;
+mod scope;
+mod statements;
+
+use std::collections::{HashMap, HashSet};
+use std::path::{Component, Path, PathBuf};
+use std::rc::Rc;
+
+use nalgebra::Isometry3;
+
+use scope::{BindingInfo, Env, Frame};
+
+use super::ast::{Body, Ident};
+use super::mission::{Limits, Mission};
+use super::source::{FileId, SourceMap, Span};
+use super::syntax;
+use crate::diagnostic::{Code, Diagnostic, Diagnostics};
+use crate::robot::Robot;
+
+/// Largest mission elaboration will expand (instructions), against runaway loops.
+pub const MAX_INSTRUCTIONS: usize = 1_000_000;
+
+/// Reads the files a script imports. The CLI reads the file system; tests use
+/// [`MemoryLoader`].
+pub trait Loader {
+    /// The text of the file at `path`.
+    fn load(&self, path: &Path) -> std::io::Result<String>;
+}
+
+/// Files held in memory, for tests and the REPL.
+#[derive(Clone, Debug, Default)]
+pub struct MemoryLoader {
+    files: HashMap<PathBuf, String>,
+}
+
+impl MemoryLoader {
+    /// No files.
+    pub fn new() -> MemoryLoader {
+        MemoryLoader::default()
+    }
+
+    /// Adds a file.
+    #[must_use]
+    pub fn with(mut self, path: impl Into<PathBuf>, text: impl Into<String>) -> MemoryLoader {
+        self.files.insert(normalize(&path.into()), text.into());
+        self
+    }
+}
+
+impl Loader for MemoryLoader {
+    fn load(&self, path: &Path) -> std::io::Result<String> {
+        self.files
+            .get(&normalize(path))
+            .cloned()
+            .ok_or_else(|| std::io::Error::new(std::io::ErrorKind::NotFound, "no such file"))
+    }
+}
+
+/// A script elaborated: its sources, the mission (what could be elaborated of it) and the
+/// diagnostics found on the way.
+#[derive(Debug)]
+pub struct Loaded {
+    /// Every file read.
+    pub sources: SourceMap,
+    /// The root file, if it could be read.
+    pub root: Option<FileId>,
+    /// The mission; statements with errors are left out of it.
+    pub mission: Mission,
+    /// Errors and warnings.
+    pub diagnostics: Diagnostics,
+}
+
+/// Elaborates the script at `path`, reading it and its imports with `loader`.
+pub fn load(path: &Path, loader: &dyn Loader, robot: &Robot) -> Result<Loaded, std::io::Error> {
+    let text = loader.load(path)?;
+    Ok(load_source(path, &text, loader, robot))
+}
+
+/// Elaborates a script whose text is given (imports still go through `loader`).
+pub fn load_source(path: &Path, text: &str, loader: &dyn Loader, robot: &Robot) -> Loaded {
+    let mut e = Elaborator::new(robot, loader);
+    let root = e.add_file(normalize(path), text);
+    e.loading.push(root);
+    e.elaborate_file(root, Mode::Run);
+    e.loading.pop();
+    Loaded {
+        sources: e.sources,
+        root: Some(root),
+        mission: e.mission,
+        diagnostics: e.diagnostics,
+    }
+}
+
+/// The value of one expression on its own (no names bound), e.g. a `--from` joint state.
+/// The error is the first diagnostic, in words, with its help.
+pub fn evaluate(text: &str, robot: &Robot) -> Result<super::value::Value, String> {
+    let loader = MemoryLoader::new();
+    let mut e = Elaborator::new(robot, &loader);
+    let file = e.add_file(PathBuf::from("<argument>"), text);
+    let described = |d: &Diagnostic| match &d.help {
+        Some(h) => format!("{} ({h})", d.message),
+        None => d.message.clone(),
+    };
+    let expr = syntax::parse_expr(file, text).map_err(|d| described(&d))?;
+    let ctx = Ctx {
+        env: Env::top(file),
+        settings: Settings::default(),
+        calls: Vec::new(),
+        active: Vec::new(),
+        mode: Mode::Run,
+    };
+    e.eval(&expr, &ctx).map_err(|_| {
+        e.diagnostics
+            .iter()
+            .next()
+            .map_or_else(|| "the value cannot be evaluated".to_string(), described)
+    })
+}
+
+/// A diagnostic has been pushed; the caller skips what it was doing.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Reported;
+
+/// Index of a procedure in `Elaborator::procs`.
+type ProcId = usize;
+
+/// A procedure definition.
+#[derive(Debug)]
+struct ProcDef {
+    name: Ident,
+    params: Vec<Ident>,
+    body: Body,
+    file: FileId,
+}
+
+/// Settings in effect: they apply to the statements after them, within their body.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Settings {
+    limits: Limits,
+    tool: Isometry3<f64>,
+}
+
+impl Default for Settings {
+    fn default() -> Settings {
+        Settings {
+            limits: Limits::default(),
+            tool: Isometry3::identity(),
+        }
+    }
+}
+
+/// Whether a file's statements run (the root) or only declare (an import).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Mode {
+    Run,
+    Declare,
+}
+
+/// Where elaboration is: names, settings, the calls it came through.
+#[derive(Clone, Debug)]
+struct Ctx {
+    env: Env,
+    settings: Settings,
+    /// Call sites, outermost first.
+    calls: Vec<Span>,
+    /// Procedures being expanded, outermost first.
+    active: Vec<ProcId>,
+    mode: Mode,
+}
+
+/// The elaborator's state for one run.
+struct Elaborator<'a> {
+    robot: &'a Robot,
+    loader: &'a dyn Loader,
+    sources: SourceMap,
+    diagnostics: Diagnostics,
+    /// Per file: the names bound at its top level.
+    modules: Vec<Frame>,
+    /// Per file: names whose binding statement had a syntax error.
+    poisoned: Vec<HashSet<String>>,
+    /// Per file: names bound at its top level anywhere in it, for "bound later" help.
+    top_level_bindings: Vec<Vec<(String, Span)>>,
+    bindings: Vec<BindingInfo>,
+    procs: Vec<Rc<ProcDef>>,
+    /// Files being elaborated, importer first (for cycles).
+    loading: Vec<FileId>,
+    mission: Mission,
+    /// The mission hit [`MAX_INSTRUCTIONS`]; nothing more is expanded.
+    too_large: bool,
+}
+
+impl<'a> Elaborator<'a> {
+    fn new(robot: &'a Robot, loader: &'a dyn Loader) -> Elaborator<'a> {
+        Elaborator {
+            robot,
+            loader,
+            sources: SourceMap::new(),
+            diagnostics: Diagnostics::new(),
+            modules: Vec::new(),
+            poisoned: Vec::new(),
+            top_level_bindings: Vec::new(),
+            bindings: Vec::new(),
+            procs: Vec::new(),
+            loading: Vec::new(),
+            mission: Mission::default(),
+            too_large: false,
+        }
+    }
+
+    fn add_file(&mut self, path: PathBuf, text: &str) -> FileId {
+        let id = self.sources.add(path, text);
+        self.modules.push(Frame::new());
+        self.poisoned.push(HashSet::new());
+        self.top_level_bindings.push(Vec::new());
+        id
+    }
+
+    /// Pushes a diagnostic, with the current call chain when there is one.
+    fn report(&mut self, d: Diagnostic) -> Reported {
+        self.diagnostics.push(d);
+        Reported
+    }
+
+    /// Pushes a diagnostic found while expanding the calls in `ctx`.
+    fn report_in(&mut self, ctx: &Ctx, d: Diagnostic) -> Reported {
+        let d = if ctx.calls.is_empty() {
+            d
+        } else {
+            d.called_from(&ctx.calls)
+        };
+        self.report(d)
+    }
+
+    fn elaborate_file(&mut self, file: FileId, mode: Mode) {
+        let text = std::sync::Arc::clone(&self.sources.file(file).text);
+        let parsed = syntax::parse_file(file, &text);
+        self.diagnostics.extend(parsed.errors);
+        self.poisoned[file.0 as usize].extend(parsed.poisoned);
+        self.top_level_bindings[file.0 as usize] = statements::top_level_names(&parsed.file);
+        let mut ctx = Ctx {
+            env: Env::top(file),
+            settings: Settings::default(),
+            calls: Vec::new(),
+            active: Vec::new(),
+            mode,
+        };
+        self.statements(&parsed.file.statements, &mut ctx);
+        // The top-level names of a file that runs nothing are its exports: no warnings.
+        if mode == Mode::Run && statements::runs_something(&parsed.file) {
+            // Only the file's own names: imported ones are another file's exports.
+            let own: Frame = self.modules[file.0 as usize]
+                .iter()
+                .filter(|(_, e)| self.bindings[e.id].span.file == file)
+                .map(|(k, e)| (k.clone(), e.clone()))
+                .collect();
+            self.warn_unused(&own);
+        }
+    }
+
+    /// `import "path"`: loads and elaborates the file (once), then brings its names in.
+    fn import(&mut self, path: &str, path_span: Span, ctx: &mut Ctx) {
+        let importer = self.sources.file(ctx.env.file).path.clone();
+        let resolved = normalize(&importer.parent().unwrap_or(Path::new("")).join(path));
+        let file = match self.sources.find(&resolved) {
+            Some(file) if self.loading.contains(&file) => {
+                let chain: Vec<String> = self
+                    .loading
+                    .iter()
+                    .map(|f| self.sources.file(*f).name())
+                    .chain(std::iter::once(resolved.display().to_string()))
+                    .collect();
+                let d = Diagnostic::error(Code::Import, path_span, "import cycle")
+                    .label("imports a file that is already being imported")
+                    .help(format!(
+                        "the imports form a cycle: {}; move the shared declarations into a \
+                         file that both import",
+                        chain.join(" -> ")
+                    ));
+                self.report(d);
+                return;
+            }
+            Some(file) => file,
+            None => match self.loader.load(&resolved) {
+                Ok(text) => {
+                    let file = self.add_file(resolved.clone(), &text);
+                    self.loading.push(file);
+                    self.elaborate_file(file, Mode::Declare);
+                    self.loading.pop();
+                    file
+                }
+                Err(e) => {
+                    let dir = importer
+                        .parent()
+                        .map_or_else(String::new, |p| p.display().to_string());
+                    let d = Diagnostic::error(
+                        Code::Import,
+                        path_span,
+                        format!("cannot read `{}`: {e}", resolved.display()),
+                    )
+                    .label("imported here")
+                    .help(format!(
+                        "import paths are relative to the importing file{}",
+                        if dir.is_empty() {
+                            String::new()
+                        } else {
+                            format!(", here `{dir}/`")
+                        }
+                    ));
+                    self.report(d);
+                    return;
+                }
+            },
+        };
+        let exported: Vec<(String, scope::Entry)> = self.modules[file.0 as usize]
+            .iter()
+            .map(|(k, v)| (k.clone(), v.clone()))
+            .collect();
+        let poisoned: Vec<String> = self.poisoned[file.0 as usize].iter().cloned().collect();
+        self.poisoned[ctx.env.file.0 as usize].extend(poisoned);
+        let target = ctx.env.file.0 as usize;
+        let mut names: Vec<(String, scope::Entry)> = exported;
+        names.sort_by(|a, b| a.0.cmp(&b.0));
+        for (name, entry) in names {
+            if let Some(existing) = self.modules[target].get(&name) {
+                if existing.id == entry.id {
+                    continue;
+                }
+                let first = self.bindings[existing.id].span;
+                let d = Diagnostic::error(
+                    Code::Rebind,
+                    path_span,
+                    format!("`{name}` is imported, but already bound in this file"),
+                )
+                .label(format!("brings in another `{name}`"))
+                .with_secondary(first, "bound here")
+                .help("rename one of them");
+                self.report(d);
+                continue;
+            }
+            self.modules[target].insert(name, entry);
+        }
+    }
+
+    /// A `{ ... }` body: a new scope, and settings that end with it.
+    fn body(&mut self, body: &Body, ctx: &mut Ctx) {
+        ctx.env.locals.push(Frame::new());
+        let saved = ctx.settings;
+        self.statements(&body.statements, ctx);
+        ctx.settings = saved;
+        if let Some(frame) = ctx.env.locals.pop() {
+            self.warn_unused(&frame);
+        }
+    }
+
+    /// Whether the mission may still grow; reports the limit once, at `span`.
+    fn room_left(&mut self, span: Span) -> bool {
+        if self.too_large {
+            return false;
+        }
+        if self.mission.instructions.len() >= MAX_INSTRUCTIONS {
+            self.too_large = true;
+            let d = Diagnostic::error(
+                Code::TooLarge,
+                span,
+                format!("the mission grows past {MAX_INSTRUCTIONS} instructions here"),
+            )
+            .label("expanded too many times")
+            .help("check the loop counts; armscript expands every loop before the arm moves");
+            self.report(d);
+            return false;
+        }
+        true
+    }
+}
+
+/// A path with `.` and `..` resolved lexically (no file-system access), so one file imported
+/// through two spellings is one file.
+pub fn normalize(path: &Path) -> PathBuf {
+    let mut out = PathBuf::new();
+    for c in path.components() {
+        match c {
+            Component::CurDir => {}
+            Component::ParentDir => {
+                if out.file_name().is_some() {
+                    out.pop();
+                } else {
+                    out.push("..");
+                }
+            }
+            other => out.push(other.as_os_str()),
+        }
+    }
+    out
+}

@@ -1,0 +1,362 @@
+//! Motion statements, their options, and the settings that shape them.
+
+use super::{Ctx, Elaborator, Reported};
+use crate::diagnostic::{Code, Diagnostic};
+use crate::lang::ast::{self, Axis, Expr, MotionOption, OptionKind, Setting};
+use crate::lang::mission::{InstructionKind, Limits, Move, MoveKind, Target, Waypoint};
+use crate::lang::source::Span;
+use crate::lang::units::Dim;
+use crate::lang::value::Value;
+use crate::robot::{Branch, Elbow, Joints, Shoulder, Wrist};
+
+/// A speed or acceleration as written: a ratio, or an absolute quantity.
+enum Rate {
+    Ratio(f64),
+    Absolute(f64),
+}
+
+impl Elaborator<'_> {
+    pub(super) fn motion(&mut self, m: &ast::Motion, span: Span, ctx: &Ctx) {
+        let kind = match m.kind {
+            ast::MoveKind::Linear => MoveKind::Linear,
+            ast::MoveKind::Joint | ast::MoveKind::Home => MoveKind::Joint,
+        };
+        let target = match &m.target {
+            Some(e) => match self.target(e, ctx) {
+                Ok(t) => t,
+                Err(_) => return,
+            },
+            None => Waypoint {
+                target: Target::Joints(Joints::zeros()),
+                span: m.keyword,
+            },
+        };
+        let mut mv = Move {
+            kind,
+            target,
+            via: Vec::new(),
+            limits: ctx.settings.limits,
+            duration: None,
+            conf: None,
+            fly: None,
+            tool: ctx.settings.tool,
+        };
+        let mut ok = true;
+        for (k, option) in m.options.iter().enumerate() {
+            if let Some(first) = m.options[..k]
+                .iter()
+                .find(|o| o.kind.keyword() == option.kind.keyword())
+            {
+                let d = Diagnostic::error(
+                    Code::Option,
+                    option.span,
+                    format!("`{}` is given twice", option.kind.keyword()),
+                )
+                .label("again")
+                .with_secondary(first.span, "first here")
+                .help("give each option once");
+                self.report_in(ctx, d);
+                ok = false;
+                continue;
+            }
+            ok &= self.option(m.kind, option, &mut mv, ctx).is_ok();
+        }
+        if ok {
+            self.emit(InstructionKind::Move(mv), span, ctx);
+        }
+    }
+
+    /// A target: a pose or joints.
+    fn target(&mut self, e: &Expr, ctx: &Ctx) -> Result<Waypoint, Reported> {
+        let v = self.eval(e, ctx)?;
+        let target = match v {
+            Value::Pose(p) => Target::Pose(p),
+            Value::Joints(q) => Target::Joints(q),
+            other => {
+                return Err(self.wrong_kind(&other, e.span, "a target (a pose or joints)", ctx));
+            }
+        };
+        Ok(Waypoint {
+            target,
+            span: e.span,
+        })
+    }
+
+    fn option(
+        &mut self,
+        kind: ast::MoveKind,
+        option: &MotionOption,
+        mv: &mut Move,
+        ctx: &Ctx,
+    ) -> Result<(), Reported> {
+        let statement = match kind {
+            ast::MoveKind::Joint => "moveJ",
+            ast::MoveKind::Linear => "moveL",
+            ast::MoveKind::Home => "home",
+        };
+        let not_for = |this: &mut Self, why: &str| {
+            let d = Diagnostic::error(
+                Code::Option,
+                option.span,
+                format!(
+                    "`{}` does not apply to `{statement}`",
+                    option.kind.keyword()
+                ),
+            )
+            .label("not an option here")
+            .help(why.to_string());
+            Err(this.report_in(ctx, d))
+        };
+        match &option.kind {
+            OptionKind::Via(points) => {
+                if kind == ast::MoveKind::Linear {
+                    return not_for(
+                        self,
+                        "a line goes straight to its target; pass points with `moveJ T via P1, P2`",
+                    );
+                }
+                if kind == ast::MoveKind::Home {
+                    return not_for(
+                        self,
+                        "write `moveJ j(0, 0, 0, 0, 0, 0) via ...` to reach the zero position \
+                         through points",
+                    );
+                }
+                for p in points {
+                    mv.via.push(self.target(p, ctx)?);
+                }
+            }
+            OptionKind::Speed(e) => self.rate_option(kind, e, true, &mut mv.limits, ctx)?,
+            OptionKind::Accel(e) => self.rate_option(kind, e, false, &mut mv.limits, ctx)?,
+            OptionKind::In(e) => {
+                let d = self.duration(e, ctx)?;
+                if d <= 0.0 {
+                    let diag = Diagnostic::error(Code::Range, e.span, "a motion needs time")
+                        .label("zero duration")
+                        .help("give a duration above 0s, or leave `in` out for the fastest motion");
+                    return Err(self.report_in(ctx, diag));
+                }
+                mv.duration = Some((d, e.span));
+            }
+            OptionKind::Conf(labels) => {
+                if kind != ast::MoveKind::Joint {
+                    let why = if kind == ast::MoveKind::Linear {
+                        "a line stays on the branch it starts on; choose the branch with the \
+                         `moveJ` before it"
+                    } else {
+                        "`home` goes to joints, which have no branch to choose"
+                    };
+                    return not_for(self, why);
+                }
+                let branch = self.branch(labels, ctx)?;
+                mv.conf = Some((branch, option.span));
+            }
+            OptionKind::Fly => mv.fly = Some(option.span),
+        }
+        Ok(())
+    }
+
+    /// `speed X` or `accel X` on a motion: a ratio scales the arm's joint limits (joint moves)
+    /// or the script's linear setting (lines); a quantity replaces it.
+    fn rate_option(
+        &mut self,
+        kind: ast::MoveKind,
+        e: &Expr,
+        speed: bool,
+        limits: &mut Limits,
+        ctx: &Ctx,
+    ) -> Result<(), Reported> {
+        let linear = kind == ast::MoveKind::Linear;
+        let (dim, example) = match (linear, speed) {
+            (true, true) => (Dim::LINEAR_SPEED, "`50%` or `60mm/s`"),
+            (false, true) => (Dim::ANGULAR_SPEED, "`50%` or `60deg/s`"),
+            (true, false) => (Dim::LINEAR_ACCEL, "`50%` or `500mm/s^2`"),
+            (false, false) => (Dim::ANGULAR_ACCEL, "`50%` or `300deg/s^2`"),
+        };
+        let rate = self.rate(e, dim, example, ctx)?;
+        let (line, joint, cap) = if speed {
+            (
+                &mut limits.linear_speed,
+                &mut limits.joint_speed,
+                &mut limits.joint_speed_cap,
+            )
+        } else {
+            (
+                &mut limits.linear_accel,
+                &mut limits.joint_accel,
+                &mut limits.joint_accel_cap,
+            )
+        };
+        match rate {
+            Rate::Ratio(r) if linear => *line *= r,
+            Rate::Absolute(v) if linear => *line = v,
+            Rate::Ratio(r) => {
+                *joint = r;
+                *cap = None;
+            }
+            Rate::Absolute(v) => {
+                *joint = 1.0;
+                *cap = Some(v);
+            }
+        }
+        Ok(())
+    }
+
+    /// A ratio in (0, 100%] or a positive quantity of `dim`.
+    fn rate(&mut self, e: &Expr, dim: Dim, example: &str, ctx: &Ctx) -> Result<Rate, Reported> {
+        let v = self.eval(e, ctx)?;
+        match v {
+            Value::Ratio(r) if r > 0.0 && r <= 1.0 + 1e-12 => Ok(Rate::Ratio(r.min(1.0))),
+            Value::Ratio(_) => {
+                let d =
+                    Diagnostic::error(Code::Range, e.span, format!("{v} is outside 0% to 100%"))
+                        .label("not a fraction of the limit")
+                        .help(
+                            "a ratio scales the arm's limits: give more than 0% and at most 100%",
+                        );
+                Err(self.report_in(ctx, d))
+            }
+            Value::Quantity(x, d) if d == dim && x > 0.0 => Ok(Rate::Absolute(x)),
+            Value::Quantity(_, d) if d == dim => {
+                let diag = Diagnostic::error(Code::Range, e.span, format!("{v} is not positive"))
+                    .label("must be above zero")
+                    .help(format!("write e.g. {example}"));
+                Err(self.report_in(ctx, diag))
+            }
+            Value::Number(n) => {
+                let d = Diagnostic::error(
+                    Code::Unit,
+                    e.span,
+                    format!(
+                        "expected a ratio or {}, found a number without a unit",
+                        dim.article_name()
+                    ),
+                )
+                .label("no unit")
+                .help(format!(
+                    "write `{}%` for a fraction of the limit, or e.g. {example}",
+                    crate::lang::value::short(n * 100.0)
+                ));
+                Err(self.report_in(ctx, d))
+            }
+            other => {
+                let wanted = format!("a ratio or {}", dim.article_name());
+                let d = Diagnostic::error(
+                    Code::Unit,
+                    e.span,
+                    format!("expected {wanted}, found {}", other.kind()),
+                )
+                .label(format!("this is {other}"))
+                .help(format!("write e.g. {example}"));
+                Err(self.report_in(ctx, d))
+            }
+        }
+    }
+
+    /// `conf(shoulder, elbow, wrist)` labels.
+    fn branch(&mut self, labels: &[ast::Ident; 3], ctx: &Ctx) -> Result<Branch, Reported> {
+        let pick = |this: &mut Self, ident: &ast::Ident, part: &str, options: [&str; 2]| {
+            if let Some(k) = options.iter().position(|o| *o == ident.name) {
+                return Ok(k);
+            }
+            let guess = options
+                .iter()
+                .min_by_key(|o| strsim::levenshtein(o, &ident.name))
+                .copied()
+                .unwrap_or(options[0]);
+            let d = Diagnostic::error(
+                Code::Option,
+                ident.span,
+                format!("`{}` is not a {part} label", ident.name),
+            )
+            .label(format!("expected `{}` or `{}`", options[0], options[1]))
+            .help(format!(
+                "conf takes (shoulder, elbow, wrist): `left|right`, `up|down`, `noflip|flip`; \
+                 did you mean `{guess}`?"
+            ));
+            Err(this.report_in(ctx, d))
+        };
+        let shoulder = pick(self, &labels[0], "shoulder", ["left", "right"]);
+        let elbow = pick(self, &labels[1], "elbow", ["up", "down"]);
+        let wrist = pick(self, &labels[2], "wrist", ["noflip", "flip"]);
+        let (shoulder, elbow, wrist) = (shoulder?, elbow?, wrist?);
+        Ok(Branch {
+            shoulder: [Shoulder::Left, Shoulder::Right][shoulder],
+            elbow: [Elbow::Up, Elbow::Down][elbow],
+            wrist: [Wrist::NoFlip, Wrist::Flip][wrist],
+        })
+    }
+
+    /// A setting: changes the settings for the rest of the body.
+    pub(super) fn setting(&mut self, setting: &Setting, ctx: &mut Ctx) {
+        let mut next: Limits = ctx.settings.limits;
+        let result = match setting {
+            Setting::Speed(Axis::Joint, e) => self
+                .rate(e, Dim::ANGULAR_SPEED, "`80%` or `60deg/s`", ctx)
+                .map(|r| match r {
+                    Rate::Ratio(r) => {
+                        next.joint_speed = r;
+                        next.joint_speed_cap = None;
+                    }
+                    Rate::Absolute(v) => {
+                        next.joint_speed = 1.0;
+                        next.joint_speed_cap = Some(v);
+                    }
+                }),
+            Setting::Accel(Axis::Joint, e) => self
+                .rate(e, Dim::ANGULAR_ACCEL, "`80%` or `300deg/s^2`", ctx)
+                .map(|r| match r {
+                    Rate::Ratio(r) => {
+                        next.joint_accel = r;
+                        next.joint_accel_cap = None;
+                    }
+                    Rate::Absolute(v) => {
+                        next.joint_accel = 1.0;
+                        next.joint_accel_cap = Some(v);
+                    }
+                }),
+            Setting::Speed(Axis::Linear, e) => self
+                .positive(e, Dim::LINEAR_SPEED, "`100mm/s`", ctx)
+                .map(|v| next.linear_speed = v),
+            Setting::Accel(Axis::Linear, e) => self
+                .positive(e, Dim::LINEAR_ACCEL, "`500mm/s^2`", ctx)
+                .map(|v| next.linear_accel = v),
+            Setting::Jerk(Axis::Joint, e) => self
+                .positive(e, Dim::ANGULAR_JERK, "`2500deg/s^3`", ctx)
+                .map(|v| next.joint_jerk = v),
+            Setting::Jerk(Axis::Linear, e) => {
+                let d = Diagnostic::error(Code::Option, e.span, "only `jerk joint` is a setting")
+                    .label("lines are limited by speed and acceleration")
+                    .help("write `jerk joint 2500deg/s^3`");
+                Err(self.report_in(ctx, d))
+            }
+            Setting::Tool(e) => {
+                let v = self.eval(e, ctx);
+                match v {
+                    Ok(Value::Pose(p)) => {
+                        ctx.settings.tool = p;
+                        Ok(())
+                    }
+                    Ok(other) => Err(self.wrong_kind(&other, e.span, "a pose", ctx)),
+                    Err(r) => Err(r),
+                }
+            }
+        };
+        if result.is_ok() {
+            ctx.settings.limits = next;
+        }
+    }
+
+    /// A positive quantity of `dim`, unit required.
+    fn positive(&mut self, e: &Expr, dim: Dim, example: &str, ctx: &Ctx) -> Result<f64, Reported> {
+        let v = self.eval(e, ctx)?;
+        let x = self.quantity(&v, e.span, dim, ctx)?;
+        if x <= 0.0 {
+            let d = Diagnostic::error(Code::Range, e.span, format!("{v} is not positive"))
+                .label("must be above zero")
+                .help(format!("write e.g. {example}"));
+            return Err(self.report_in(ctx, d));
+        }
+        Ok(x)
+    }
+}

@@ -1,0 +1,383 @@
+//! Statements: dispatch, `let`, procedures and calls, loops, and what an imported file may do.
+
+use std::rc::Rc;
+
+use super::scope::{Frame, Item};
+use super::{Ctx, Elaborator, Mode, ProcDef, ProcId};
+use crate::diagnostic::{Code, Diagnostic};
+use crate::lang::ast::{Body, Call, Expr, File, Ident, Stmt, StmtKind};
+use crate::lang::mission::{Instruction, InstructionKind};
+use crate::lang::source::Span;
+use crate::lang::value::Value;
+
+/// Names bound at the top level of a file, with their spans (for "bound later" help).
+pub(super) fn top_level_names(file: &File) -> Vec<(String, Span)> {
+    file.statements
+        .iter()
+        .filter_map(|s| match &s.kind {
+            StmtKind::Let { name, .. }
+            | StmtKind::Proc { name, .. }
+            | StmtKind::Block { name, .. } => Some((name.name.clone(), name.span)),
+            _ => None,
+        })
+        .collect()
+}
+
+/// Whether a file does anything when run (as opposed to only declaring).
+pub(super) fn runs_something(file: &File) -> bool {
+    file.statements.iter().any(|s| runs(&s.kind))
+}
+
+fn runs(kind: &StmtKind) -> bool {
+    matches!(
+        kind,
+        StmtKind::Motion(_)
+            | StmtKind::Suction { .. }
+            | StmtKind::Wait { .. }
+            | StmtKind::Log { .. }
+            | StmtKind::Call(_)
+            | StmtKind::Repeat { .. }
+            | StmtKind::For { .. }
+            | StmtKind::Setting(_)
+    )
+}
+
+/// How many iterations a loop may have.
+const MAX_LOOP_COUNT: f64 = 1e7;
+
+impl Elaborator<'_> {
+    pub(super) fn statements(&mut self, statements: &[Stmt], ctx: &mut Ctx) {
+        for stmt in statements {
+            if self.too_large {
+                return;
+            }
+            self.statement(stmt, ctx);
+        }
+    }
+
+    fn statement(&mut self, stmt: &Stmt, ctx: &mut Ctx) {
+        if ctx.mode == Mode::Declare && runs(&stmt.kind) {
+            let d = Diagnostic::error(
+                Code::Import,
+                stmt.span,
+                "an imported file may only declare names and the scene",
+            )
+            .label("this would run when imported")
+            .help("move it into a procedure, or into the file that imports this one");
+            self.report(d);
+            return;
+        }
+        let top_only = matches!(
+            stmt.kind,
+            StmtKind::Import { .. }
+                | StmtKind::Proc { .. }
+                | StmtKind::Table { .. }
+                | StmtKind::Obstacle { .. }
+                | StmtKind::Block { .. }
+                | StmtKind::Expect { .. }
+        );
+        if top_only && !(ctx.env.at_top() && ctx.calls.is_empty()) {
+            let what = match stmt.kind {
+                StmtKind::Import { .. } => "imports",
+                StmtKind::Proc { .. } => "procedures",
+                _ => "scene declarations",
+            };
+            let d = Diagnostic::error(
+                Code::Syntax,
+                stmt.span,
+                format!("{what} belong at the top level of a file"),
+            )
+            .label("inside a body")
+            .help("move it out of the `{ ... }` body");
+            self.report_in(ctx, d);
+            return;
+        }
+        match &stmt.kind {
+            StmtKind::Import { path, path_span } => self.import(path, *path_span, ctx),
+            StmtKind::Let { name, value } => {
+                if let Ok(v) = self.eval(value, ctx) {
+                    let warn = true;
+                    let _ = self.bind(&mut ctx.env, name, Item::Value(v), "let", warn);
+                } else {
+                    // Later uses of the name would only repeat the error.
+                    self.poisoned[ctx.env.file.0 as usize].insert(name.name.clone());
+                }
+            }
+            StmtKind::Proc { name, params, body } => {
+                self.define_proc(name, params, body, ctx);
+            }
+            StmtKind::Call(call) => self.call_statement(call, ctx),
+            StmtKind::Repeat { count, body } => self.repeat(count, body, stmt.span, ctx),
+            StmtKind::For {
+                var,
+                start,
+                end,
+                body,
+            } => self.for_loop(var, (start, end), body, stmt.span, ctx),
+            StmtKind::Motion(m) => self.motion(m, stmt.span, ctx),
+            StmtKind::Suction { on } => self.emit(InstructionKind::Suction(*on), stmt.span, ctx),
+            StmtKind::Wait { duration } => {
+                if let Ok(d) = self.duration(duration, ctx) {
+                    self.emit(InstructionKind::Wait(d), stmt.span, ctx);
+                }
+            }
+            StmtKind::Log { text } => {
+                self.emit(InstructionKind::Log(text.clone()), stmt.span, ctx);
+            }
+            StmtKind::Setting(setting) => self.setting(setting, ctx),
+            StmtKind::Table { z } => self.table(z, stmt.span, ctx),
+            StmtKind::Obstacle { name, centre, size } => {
+                self.obstacle(name, centre, size, stmt.span, ctx);
+            }
+            StmtKind::Block { name, at, size } => self.block(name, at, size, stmt.span, ctx),
+            StmtKind::Expect {
+                block,
+                place,
+                within,
+            } => self.expect(block, place, within, stmt.span, ctx),
+        }
+    }
+
+    fn repeat(&mut self, count: &Expr, body: &Body, span: Span, ctx: &mut Ctx) {
+        let Ok(n) = self.loop_count(count, ctx, "repeat") else {
+            return;
+        };
+        for _ in 0..n {
+            if !self.room_left(span) {
+                return;
+            }
+            self.body(body, ctx);
+        }
+    }
+
+    fn for_loop(
+        &mut self,
+        var: &Ident,
+        (start, end): (&Expr, &Expr),
+        body: &Body,
+        span: Span,
+        ctx: &mut Ctx,
+    ) {
+        let (Ok(a), Ok(b)) = (self.loop_bound(start, ctx), self.loop_bound(end, ctx)) else {
+            return;
+        };
+        if b - a > MAX_LOOP_COUNT as i64 {
+            let d = Diagnostic::error(Code::Range, end.span, "the loop is too long")
+                .label(format!("{} iterations", b - a))
+                .help(format!("at most {MAX_LOOP_COUNT} iterations"));
+            self.report_in(ctx, d);
+            return;
+        }
+        for i in a..b {
+            if !self.room_left(span) {
+                return;
+            }
+            ctx.env.locals.push(Frame::new());
+            let value = Item::Value(Value::Number(i as f64));
+            let _ = self.bind(&mut ctx.env, var, value, "loop variable", false);
+            self.body(body, ctx);
+            ctx.env.locals.pop();
+        }
+    }
+
+    /// Appends an instruction to the mission.
+    pub(super) fn emit(&mut self, kind: InstructionKind, span: Span, ctx: &Ctx) {
+        if !self.room_left(span) {
+            return;
+        }
+        self.mission.instructions.push(Instruction {
+            kind,
+            span,
+            calls: ctx.calls.clone(),
+        });
+    }
+
+    fn define_proc(&mut self, name: &Ident, params: &[Ident], body: &Body, ctx: &mut Ctx) {
+        for (k, p) in params.iter().enumerate() {
+            if let Some(first) = params[..k].iter().find(|q| q.name == p.name) {
+                let d = Diagnostic::error(
+                    Code::Rebind,
+                    p.span,
+                    format!("parameter `{}` is listed twice", p.name),
+                )
+                .label("again")
+                .with_secondary(first.span, "first here")
+                .help("give each parameter its own name");
+                self.report(d);
+                return;
+            }
+        }
+        let id = self.procs.len();
+        self.procs.push(Rc::new(ProcDef {
+            name: name.clone(),
+            params: params.to_vec(),
+            body: body.clone(),
+            file: ctx.env.file,
+        }));
+        let warn = ctx.mode == Mode::Run;
+        let _ = self.bind(&mut ctx.env, name, Item::Proc(id), "procedure", warn);
+    }
+
+    fn call_statement(&mut self, call: &Call, ctx: &mut Ctx) {
+        match self.lookup(&ctx.env, &call.name.name) {
+            Some(Item::Proc(id)) => self.call_proc(call, id, ctx),
+            Some(Item::Value(v)) => {
+                let d = Diagnostic::error(
+                    Code::Type,
+                    call.name.span,
+                    format!("`{}` is {}, not a procedure", call.name.name, v.kind()),
+                )
+                .label("called here")
+                .help("only procedures (`proc name(...) { ... }`) can be called as statements");
+                self.report_in(ctx, d);
+            }
+            None if super::builtins::is_builtin(&call.name.name) => {
+                let d = Diagnostic::error(
+                    Code::Type,
+                    call.span,
+                    format!(
+                        "`{}(...)` gives a value; it is not a statement",
+                        call.name.name
+                    ),
+                )
+                .label("its value is not used")
+                .help(format!(
+                    "use it where a value belongs, e.g. `moveJ {}(...)` or `let x = {}(...)`",
+                    call.name.name, call.name.name
+                ));
+                self.report_in(ctx, d);
+            }
+            None => {
+                let _ = self.unknown_name(&ctx.env, &call.name, &[]);
+            }
+        }
+    }
+
+    fn call_proc(&mut self, call: &Call, id: ProcId, ctx: &mut Ctx) {
+        let def = Rc::clone(&self.procs[id]);
+        if let Some(pos) = ctx.active.iter().position(|p| *p == id) {
+            let through: Vec<String> = ctx.active[pos + 1..]
+                .iter()
+                .map(|p| format!("`{}`", self.procs[*p].name.name))
+                .collect();
+            let message = if through.is_empty() {
+                format!("`{}` calls itself", def.name.name)
+            } else {
+                format!(
+                    "`{}` calls itself through {}",
+                    def.name.name,
+                    through.join(", ")
+                )
+            };
+            let d = Diagnostic::error(Code::Recursion, call.span, message)
+                .label("recursive call")
+                .with_secondary(def.name.span, "defined here")
+                .help(
+                    "procedures are expanded before the arm moves, so they cannot recurse; use \
+                     `repeat` or `for` to do something several times",
+                );
+            self.report_in(ctx, d);
+            return;
+        }
+        if call.args.len() != def.params.len() {
+            let names: Vec<&str> = def.params.iter().map(|p| p.name.as_str()).collect();
+            let d = Diagnostic::error(
+                Code::Arity,
+                call.span,
+                format!(
+                    "`{}` takes {} argument{}, found {}",
+                    def.name.name,
+                    def.params.len(),
+                    if def.params.len() == 1 { "" } else { "s" },
+                    call.args.len()
+                ),
+            )
+            .label("called here")
+            .with_secondary(def.name.span, "defined here")
+            .help(format!(
+                "call it as `{}({})`",
+                def.name.name,
+                names.join(", ")
+            ));
+            self.report_in(ctx, d);
+            return;
+        }
+        let mut args = Vec::with_capacity(call.args.len());
+        for a in &call.args {
+            match self.eval(a, ctx) {
+                Ok(v) => args.push(v),
+                Err(_) => return,
+            }
+        }
+        let mut params = Frame::new();
+        let mut inner = Ctx {
+            env: super::scope::Env {
+                file: def.file,
+                locals: Vec::new(),
+            },
+            settings: ctx.settings,
+            calls: ctx
+                .calls
+                .iter()
+                .copied()
+                .chain(std::iter::once(call.span))
+                .collect(),
+            active: ctx
+                .active
+                .iter()
+                .copied()
+                .chain(std::iter::once(id))
+                .collect(),
+            mode: Mode::Run,
+        };
+        inner.env.locals.push(std::mem::take(&mut params));
+        for (p, v) in def.params.iter().zip(args) {
+            let _ = self.bind(&mut inner.env, p, Item::Value(v), "parameter", false);
+        }
+        self.body(&def.body, &mut inner);
+    }
+
+    /// A `repeat` count: a whole number, not negative.
+    fn loop_count(&mut self, count: &Expr, ctx: &Ctx, what: &str) -> Result<u64, super::Reported> {
+        let v = self.eval(count, ctx)?;
+        let Some(n) = v.as_number() else {
+            let d = Diagnostic::error(
+                Code::Type,
+                count.span,
+                format!("`{what}` needs a number of times, found {}", v.kind()),
+            )
+            .label(format!("this is {v}"))
+            .help("write a whole number such as `3`");
+            return Err(self.report_in(ctx, d));
+        };
+        if n < 0.0 || n.fract() != 0.0 || n > MAX_LOOP_COUNT {
+            let d = Diagnostic::error(
+                Code::Range,
+                count.span,
+                format!("`{what}` needs a whole number of times, at least 0, found {v}"),
+            )
+            .label("not a count")
+            .help(format!("write a whole number from 0 to {MAX_LOOP_COUNT}"));
+            return Err(self.report_in(ctx, d));
+        }
+        Ok(n as u64)
+    }
+
+    /// A `for` bound: a whole number.
+    fn loop_bound(&mut self, e: &Expr, ctx: &Ctx) -> Result<i64, super::Reported> {
+        let v = self.eval(e, ctx)?;
+        match v.as_number() {
+            Some(n) if n.fract() == 0.0 && n.abs() <= MAX_LOOP_COUNT => Ok(n as i64),
+            _ => {
+                let d = Diagnostic::error(
+                    Code::Range,
+                    e.span,
+                    format!("a `for` range needs whole numbers, found {}", v.kind()),
+                )
+                .label(format!("this is {v}"))
+                .help("write e.g. `for i in 0..3`");
+                Err(self.report_in(ctx, d))
+            }
+        }
+    }
+}

@@ -1,0 +1,14 @@
+//! The task language: source text to a checked, flat mission.
+//!
+//! `source` (files, spans) -> `syntax` (pest, the only module that sees it) -> `ast` ->
+//! `elaborate` (imports, scopes, procedures, loops, units) -> `mission`.
+
+pub mod ast;
+pub mod elaborate;
+pub mod mission;
+pub mod source;
+pub mod syntax;
+pub mod units;
+pub mod value;
+
+pub use elaborate::{Loaded, Loader, MemoryLoader, evaluate, load, load_source};

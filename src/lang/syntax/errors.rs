@@ -1,0 +1,407 @@
+//! pest errors rewritten in words: what was expected, what was found, and a guess at the fix.
+
+use pest::error::{Error, ErrorVariant, InputLocation};
+
+use super::parser::Rule;
+use crate::diagnostic::{Code, Diagnostic};
+use crate::lang::source::{FileId, Span};
+use crate::lang::units::Unit;
+
+/// Keywords that start a statement, for "did you mean" on the first word of a line.
+const STATEMENT_WORDS: &[&str] = &[
+    "moveJ", "moveL", "home", "suction", "wait", "log", "let", "proc", "repeat", "for", "import",
+    "speed", "accel", "jerk", "tool", "table", "obstacle", "block", "expect",
+];
+
+/// Keywords of motion options.
+const OPTION_WORDS: &[&str] = &["via", "speed", "accel", "in", "conf", "fly"];
+
+/// Byte offset where the parse failed.
+pub(super) fn position(e: &Error<Rule>) -> usize {
+    match e.location {
+        InputLocation::Pos(p) => p,
+        InputLocation::Span((s, _)) => s,
+    }
+}
+
+/// The diagnostic for a pest error in `text`.
+pub(super) fn describe(file: FileId, text: &str, e: &Error<Rule>) -> Diagnostic {
+    let at = position(e).min(text.len());
+    let found = found_at(text, at);
+    let span = Span::new(file, at, at + found.len().max(usize::from(at < text.len())));
+    let positives: Vec<Rule> = match &e.variant {
+        ErrorVariant::ParsingError { positives, .. } => positives.clone(),
+        ErrorVariant::CustomError { .. } => Vec::new(),
+    };
+    let shown = shown_found(&found, text, at);
+    let line_start = text[..at].rfind('\n').map_or(0, |i| i + 1);
+    let before = text[line_start..at].trim();
+
+    // The file ends inside a `{ ... }` body.
+    if text[at..].trim().is_empty() {
+        if let Some(open) = super::unclosed_brace(text) {
+            return Diagnostic::error(
+                Code::Syntax,
+                Span::new(file, open, open + 1),
+                "this `{` is never closed",
+            )
+            .label("opened here")
+            .help("add a `}` on its own line where the body ends");
+        }
+    }
+
+    // A `}` that closes nothing.
+    if found == "}" && before.is_empty() {
+        return Diagnostic::error(Code::Syntax, span, "`}` without a matching `{`")
+            .label("closes nothing")
+            .help("remove it, or check the line that should open the body");
+    }
+
+    // A number directly followed by letters: a unit that does not exist.
+    if starts_word(&found) && text[..at].ends_with(|c: char| c.is_ascii_digit()) {
+        return unknown_unit(span, &found);
+    }
+
+    // An unclosed `(` on this line.
+    if let Some(open) = unclosed_paren(&text[line_start..at]) {
+        let open = line_start + open;
+        return Diagnostic::error(
+            Code::Syntax,
+            span,
+            format!("expected `,` or `)`, found {shown}"),
+        )
+        .label(format!("found {shown}"))
+        .with_secondary(Span::new(file, open, open + 1), "this `(` is not closed")
+        .help("close the parenthesis, or separate the values with commas");
+    }
+
+    // The first word of a statement that is neither a keyword nor a call.
+    if let Some(word) = first_word_of_failed_statement(text, line_start, before) {
+        let indent = text[line_start..].len() - text[line_start..].trim_start().len();
+        let word_start = line_start + indent;
+        let word_span = Span::new(file, word_start, word_start + word.len());
+        let after = text[word_start + word.len()..].trim_start();
+        let help = if after.starts_with('=') {
+            format!("to bind a name, write `let {word} = ...`")
+        } else if let Some(k) = closest(word, STATEMENT_WORDS) {
+            format!("did you mean `{k}`?")
+        } else {
+            "a statement starts with a keyword such as `moveJ`, `moveL`, `wait`, `suction`, or is \
+             a procedure call `name(...)`"
+                .to_string()
+        };
+        return Diagnostic::error(
+            Code::Syntax,
+            word_span,
+            format!("`{word}` is not a statement"),
+        )
+        .label("unknown statement")
+        .help(help);
+    }
+
+    let mut expected = expected_phrases(&positives);
+    // pest names the innermost expression rule; the word before says what the slot is for.
+    if expected.iter().any(|p| p == GENERIC_VALUE) {
+        if let Some(slot) = slot_from_context(before) {
+            expected.retain(|p| p != GENERIC_VALUE);
+            expected.insert(0, slot.to_string());
+        }
+    }
+    let message = if expected.is_empty() {
+        format!("unexpected {shown}")
+    } else {
+        format!("expected {}, found {shown}", join_or(&expected))
+    };
+    let mut d = Diagnostic::error(Code::Syntax, span, message).label(format!("found {shown}"));
+    if starts_word(&found) {
+        let candidates: Vec<&str> = if positives.iter().any(|r| is_option_rule(*r)) {
+            OPTION_WORDS.to_vec()
+        } else {
+            positives.iter().filter_map(|r| keyword_of(*r)).collect()
+        };
+        if let Some(k) = closest(&found, &candidates) {
+            d = d.help(format!("did you mean `{k}`?"));
+        }
+    }
+    d
+}
+
+/// The phrase for "any expression"; refined from context when possible.
+const GENERIC_VALUE: &str = "a value such as `10mm`, `p(...)` or a name";
+
+/// What belongs after the last word before the error, when that word says.
+fn slot_from_context(before: &str) -> Option<&'static str> {
+    let last = before
+        .rsplit(|c: char| c.is_whitespace())
+        .next()
+        .unwrap_or("");
+    Some(match last {
+        "moveJ" | "moveL" | "tool" | "at" => "a target: a pose `p(...)`, joints `j(...)` or a name",
+        "wait" | "in" => "a duration such as `300ms`",
+        "via" => "a via point: a pose, joints or a name",
+        "speed" => "a speed such as `80%` or `100mm/s`",
+        "repeat" => "a number of repetitions such as `3`",
+        "=" => "a value for the name",
+        "z" => "a height such as `0mm`",
+        "joint" | "linear" if before.starts_with("jerk") => "a jerk such as `2500deg/s^3`",
+        "joint" | "linear" if before.starts_with("speed") => "a speed such as `80%` or `100mm/s`",
+        "accel" | "joint" | "linear" => "an acceleration such as `50%` or `500mm/s^2`",
+        _ => return None,
+    })
+}
+
+/// The offset of the last `(` in `line` that is not closed.
+fn unclosed_paren(line: &str) -> Option<usize> {
+    let mut open = Vec::new();
+    for (i, c) in super::code_chars(line) {
+        match c {
+            '(' => open.push(i),
+            ')' => {
+                open.pop();
+            }
+            _ => {}
+        }
+    }
+    open.last().copied()
+}
+
+/// `2sec`: the unit does not exist; suggest the one meant.
+fn unknown_unit(span: Span, found: &str) -> Diagnostic {
+    const ALIASES: &[(&str, &str)] = &[
+        ("sec", "s"),
+        ("secs", "s"),
+        ("second", "s"),
+        ("seconds", "s"),
+        ("msec", "ms"),
+        ("millis", "ms"),
+        ("degree", "deg"),
+        ("degrees", "deg"),
+        ("degs", "deg"),
+        ("rads", "rad"),
+        ("radian", "rad"),
+        ("radians", "rad"),
+        ("millimeter", "mm"),
+        ("millimetre", "mm"),
+        ("millimeters", "mm"),
+        ("millimetres", "mm"),
+        ("percent", "%"),
+    ];
+    let symbols: Vec<&str> = Unit::ALL.iter().map(|(_, s)| *s).collect();
+    let lower = found.to_ascii_lowercase();
+    let meant = ALIASES
+        .iter()
+        .find(|(alias, _)| *alias == lower)
+        .map(|(_, unit)| *unit)
+        .or_else(|| closest(found, &symbols));
+    let help = match meant {
+        Some(unit) => format!("did you mean `{unit}`?"),
+        None => format!("units are {}", symbols.join(", ")),
+    };
+    Diagnostic::error(Code::Syntax, span, format!("unknown unit `{found}`"))
+        .label("not a unit")
+        .help(help)
+}
+
+/// When the parse failed right after the first word of a line, and that word is not a keyword
+/// and not followed by `(`: the word.
+fn first_word_of_failed_statement<'t>(
+    text: &'t str,
+    line_start: usize,
+    before: &'t str,
+) -> Option<&'t str> {
+    let line = text[line_start..].trim_start();
+    let word_len = line
+        .find(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
+        .unwrap_or(line.len());
+    let word = &line[..word_len];
+    let after_word = line[word_len..].trim_start();
+    let failed_at_start = before.is_empty();
+    let failed_after_word = before == word;
+    if word.is_empty()
+        || !word.starts_with(|c: char| c.is_ascii_alphabetic() || c == '_')
+        || STATEMENT_WORDS.contains(&word)
+        || after_word.starts_with('(')
+        || !(failed_at_start || failed_after_word)
+    {
+        return None;
+    }
+    Some(word)
+}
+
+/// The word or character at `at`.
+fn found_at(text: &str, at: usize) -> String {
+    let rest = &text[at..];
+    let word_len = rest
+        .find(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
+        .unwrap_or(rest.len());
+    if word_len > 0 {
+        rest[..word_len].to_string()
+    } else {
+        rest.chars()
+            .next()
+            .filter(|c| *c != '\n' && *c != '\r')
+            .map(String::from)
+            .unwrap_or_default()
+    }
+}
+
+fn shown_found(found: &str, text: &str, at: usize) -> String {
+    if at >= text.len() {
+        "the end of the file".to_string()
+    } else if found.is_empty() {
+        "the end of the line".to_string()
+    } else {
+        format!("`{found}`")
+    }
+}
+
+fn starts_word(s: &str) -> bool {
+    s.starts_with(|c: char| c.is_ascii_alphabetic() || c == '_')
+}
+
+/// The candidate nearest `word` (edit distance at most 2, or a case-only difference).
+fn closest<'a>(word: &str, candidates: &[&'a str]) -> Option<&'a str> {
+    candidates
+        .iter()
+        .map(|c| {
+            let d = if c.eq_ignore_ascii_case(word) {
+                0
+            } else {
+                strsim::levenshtein(word, c)
+            };
+            (d, *c)
+        })
+        .filter(|(d, c)| *d <= 2 && *d < c.len() && *c != word)
+        .min_by_key(|(d, _)| *d)
+        .map(|(_, c)| c)
+}
+
+fn is_option_rule(r: Rule) -> bool {
+    matches!(
+        r,
+        Rule::via_opt
+            | Rule::speed_opt
+            | Rule::accel_opt
+            | Rule::in_opt
+            | Rule::conf_opt
+            | Rule::fly_opt
+    )
+}
+
+fn keyword_of(r: Rule) -> Option<&'static str> {
+    Some(match r {
+        Rule::kw_size => "size",
+        Rule::kw_at => "at",
+        Rule::kw_on | Rule::on_off => "on",
+        Rule::kw_z => "z",
+        Rule::kw_box => "box",
+        Rule::kw_within => "within",
+        Rule::kw_in => "in",
+        Rule::axis => "joint",
+        _ => return None,
+    })
+}
+
+/// What the grammar wanted, in words, without repeats. Operators are never listed: they only
+/// show that an expression may end here. "The end of the line" is added when the statement
+/// could end (only options or operators were expected).
+fn expected_phrases(positives: &[Rule]) -> Vec<String> {
+    let mut phrases: Vec<String> = Vec::new();
+    let options = positives.iter().any(|r| is_option_rule(*r));
+    let operators = positives
+        .iter()
+        .any(|r| matches!(r, Rule::add_op | Rule::mul_op));
+    for r in positives {
+        let skip = matches!(r, Rule::add_op | Rule::mul_op | Rule::EOI)
+            || is_option_rule(*r)
+            || (options && *r == Rule::kw_in);
+        if skip {
+            continue;
+        }
+        if let Some(p) = phrase(*r) {
+            if !phrases.iter().any(|q| q == p) {
+                phrases.push(p.to_string());
+            }
+        }
+    }
+    if options {
+        phrases.push("a motion option (`via`, `speed`, `accel`, `in`, `conf`, `fly`)".to_string());
+    }
+    let could_end =
+        options || (phrases.is_empty() && (operators || positives.contains(&Rule::EOI)));
+    if could_end {
+        phrases.push("the end of the line".to_string());
+    }
+    phrases
+}
+
+fn phrase(r: Rule) -> Option<&'static str> {
+    Some(match r {
+        Rule::target => "a target: a pose `p(...)`, joints `j(...)` or a name",
+        Rule::via_point => "a via point: a pose, joints or a name",
+        Rule::duration => "a duration such as `300ms`",
+        Rule::speed => "a speed such as `80%` or `100mm/s`",
+        Rule::accel => "an acceleration such as `50%` or `500mm/s^2`",
+        Rule::jerk => "a jerk such as `2500deg/s^3`",
+        Rule::count => "a number of repetitions such as `3`",
+        Rule::range_start | Rule::range_end => "a whole number such as `0`",
+        Rule::height => "a height such as `0mm`",
+        Rule::triple => "three values in parentheses such as `(30, 30, 30)`",
+        Rule::tolerance => "a tolerance such as `3mm` or `3deg`",
+        Rule::value
+        | Rule::expr
+        | Rule::product
+        | Rule::unary
+        | Rule::paren
+        | Rule::call
+        | Rule::quantity
+        | Rule::number
+        | Rule::pi
+        | Rule::name
+        | Rule::neg => GENERIC_VALUE,
+        Rule::text | Rule::path | Rule::string | Rule::string_inner => {
+            "a text in double quotes such as `\"picked\"`"
+        }
+        Rule::ident | Rule::conf_label => "a name",
+        Rule::params => "parameter names",
+        Rule::on_off => "`on` or `off`",
+        Rule::axis => "`joint` or `linear`",
+        Rule::body => "a `{ ... }` body",
+        Rule::expect_on | Rule::expect_at => "`on BLOCK` or `at POSE`",
+        Rule::within | Rule::kw_within => "`within`",
+        Rule::kw_size => "`size`",
+        Rule::kw_at => "`at`",
+        Rule::kw_on => "`on`",
+        Rule::kw_z => "`z`",
+        Rule::kw_box => "`box`",
+        Rule::kw_in => "`in`",
+        Rule::import_stmt
+        | Rule::let_stmt
+        | Rule::proc_def
+        | Rule::repeat_stmt
+        | Rule::for_stmt
+        | Rule::motion
+        | Rule::home_stmt
+        | Rule::suction_stmt
+        | Rule::wait_stmt
+        | Rule::log_stmt
+        | Rule::speed_setting
+        | Rule::accel_setting
+        | Rule::jerk_setting
+        | Rule::tool_setting
+        | Rule::table_stmt
+        | Rule::obstacle_stmt
+        | Rule::block_stmt
+        | Rule::expect_stmt
+        | Rule::call_stmt => "a statement",
+        _ => return None,
+    })
+}
+
+fn join_or(items: &[String]) -> String {
+    match items {
+        [] => String::new(),
+        [one] => one.clone(),
+        [rest @ .., last] => format!("{} or {last}", rest.join(", ")),
+    }
+}

@@ -1,0 +1,227 @@
+//! The world the arm acts in: where the blocks are, which one the cup holds, and the suction
+//! cup's capture and release rules. Pure, shared by the static check and the simulator.
+
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+
+use crate::geometry::Pose;
+use crate::lang::mission::{Scene, top_of};
+use crate::robot::SuctionCup;
+
+/// A block's current state.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BlockState {
+    /// Its name.
+    pub name: String,
+    /// Pose of the bottom-face centre.
+    pub pose: Pose,
+    /// Full extents, mm.
+    pub size: Vector3<f64>,
+}
+
+impl BlockState {
+    /// The suction pose on top of the block (cup pointing down).
+    pub fn top(&self) -> Pose {
+        top_of(&self.pose, self.size.z)
+    }
+}
+
+/// The block in the cup and where it sits relative to the tool.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Held {
+    /// Index of the block.
+    pub block: usize,
+    /// Block bottom-face pose in the tool frame.
+    pub grip: Isometry3<f64>,
+}
+
+/// Why the cup did not take a block: the nearest candidate and what it misses.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CaptureMiss {
+    /// The nearest block.
+    pub block: usize,
+    /// Horizontal distance from the cup to its suction centre, mm.
+    pub offset: f64,
+    /// Distance of the cup above its top surface (negative: below), mm.
+    pub gap: f64,
+    /// Angle between the cup's axis and the block's suction axis, rad.
+    pub tilt: f64,
+}
+
+/// What switching the suction on does.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Capture {
+    /// The block with this index is now held.
+    Took(usize),
+    /// Nothing is in capture range (`None`: there are no free blocks at all).
+    Nothing(Option<CaptureMiss>),
+}
+
+/// Where the blocks are.
+#[derive(Clone, Debug, PartialEq)]
+pub struct World {
+    /// Every block, in scene order.
+    pub blocks: Vec<BlockState>,
+    /// The block in the cup, if any.
+    pub held: Option<Held>,
+    /// Height blocks fall to when nothing else is under them, mm.
+    pub floor: f64,
+}
+
+impl World {
+    /// The world at the start of a mission.
+    pub fn new(scene: &Scene) -> World {
+        World {
+            blocks: scene
+                .blocks
+                .iter()
+                .map(|b| BlockState {
+                    name: b.name.clone(),
+                    pose: b.pose,
+                    size: b.size,
+                })
+                .collect(),
+            held: None,
+            floor: scene.table.map_or(0.0, |(z, _)| z),
+        }
+    }
+
+    /// Switches the suction on with the cup at `tool`: takes the nearest block whose suction
+    /// point is in capture range.
+    pub fn suction_on(&mut self, tool: &Pose, cup: &SuctionCup) -> Capture {
+        if let Some(held) = self.held {
+            return Capture::Took(held.block);
+        }
+        let mut nearest: Option<(f64, CaptureMiss)> = None;
+        let mut best: Option<(f64, usize)> = None;
+        for (i, b) in self.blocks.iter().enumerate() {
+            let top = b.top();
+            let d = top.translation.vector - tool.translation.vector;
+            let offset = d.x.hypot(d.y);
+            let gap = -d.z;
+            let axis_cup = tool.rotation * Vector3::z();
+            let axis_block = top.rotation * Vector3::z();
+            let tilt = axis_cup.angle(&axis_block);
+            let distance = d.norm();
+            let miss = CaptureMiss {
+                block: i,
+                offset,
+                gap,
+                tilt,
+            };
+            if tilt < cup.max_tilt && offset < cup.max_offset && gap.abs() <= cup.max_gap {
+                if best.is_none_or(|(bd, _)| distance < bd) {
+                    best = Some((distance, i));
+                }
+            } else if nearest.as_ref().is_none_or(|(nd, _)| distance < *nd) {
+                nearest = Some((distance, miss));
+            }
+        }
+        match best {
+            Some((_, i)) => {
+                self.held = Some(Held {
+                    block: i,
+                    grip: tool.inverse() * self.blocks[i].pose,
+                });
+                Capture::Took(i)
+            }
+            None => Capture::Nothing(nearest.map(|(_, m)| m)),
+        }
+    }
+
+    /// Moves the held block with the cup.
+    pub fn carry(&mut self, tool: &Pose) {
+        if let Some(held) = self.held {
+            self.blocks[held.block].pose = tool * held.grip;
+        }
+    }
+
+    /// Switches the suction off: the held block is let go, turns flat about its yaw and falls
+    /// onto what is under its centre (another block or the floor). Returns the block and how
+    /// far it fell (mm).
+    pub fn suction_off(&mut self, tool: &Pose) -> Option<(usize, f64)> {
+        let held = self.held.take()?;
+        let i = held.block;
+        let released = tool * held.grip;
+        let x_axis = released.rotation * Vector3::x();
+        let yaw = x_axis.y.atan2(x_axis.x);
+        let centre = released.translation.vector;
+        let support = self
+            .blocks
+            .iter()
+            .enumerate()
+            .filter(|(k, _)| *k != i)
+            .filter(|(_, b)| b.covers(centre.x, centre.y))
+            .map(|(_, b)| b.pose.translation.vector.z + b.size.z)
+            .filter(|top| *top <= centre.z + 1e-6)
+            .fold(self.floor, f64::max);
+        let fall = (centre.z - support).max(0.0);
+        self.blocks[i].pose = Isometry3::from_parts(
+            Translation3::new(centre.x, centre.y, support),
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw),
+        );
+        Some((i, fall))
+    }
+}
+
+impl BlockState {
+    /// Whether the point `(x, y)` lies over the block's top face.
+    fn covers(&self, x: f64, y: f64) -> bool {
+        let local =
+            self.pose.inverse() * nalgebra::Point3::new(x, y, self.pose.translation.vector.z);
+        local.x.abs() <= 0.5 * self.size.x && local.y.abs() <= 0.5 * self.size.y
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::pose_from_xyz_euler;
+    use crate::lang::mission::Block;
+    use crate::lang::source::{FileId, Span};
+
+    fn scene() -> Scene {
+        let span = Span::new(FileId(0), 0, 0);
+        let block = |name: &str, x: f64| Block {
+            name: name.to_string(),
+            pose: pose_from_xyz_euler([x, 0.0, 0.0], [0.0, 0.0, 0.3]),
+            size: Vector3::new(30.0, 30.0, 30.0),
+            span,
+        };
+        Scene {
+            table: Some((0.0, span)),
+            blocks: vec![block("a", 300.0), block("b", 200.0)],
+            ..Scene::default()
+        }
+    }
+
+    fn cup() -> SuctionCup {
+        *crate::robot::Robot::zju1().suction()
+    }
+
+    #[test]
+    fn takes_the_block_under_the_cup_and_stacks_it() {
+        let mut w = World::new(&scene());
+        let over_a = w.blocks[0].top() * Translation3::new(0.0, 0.0, -2.0);
+        assert_eq!(w.suction_on(&over_a, &cup()), Capture::Took(0));
+        // Carry the cup 40 mm above b's top and let go: the block, hanging 2 mm below the cup
+        // as it was taken, falls 38 - 30 = 8 mm onto b.
+        let over_b = Translation3::new(0.0, 0.0, 40.0) * w.blocks[1].top();
+        w.carry(&over_b);
+        let (block, fall) = w.suction_off(&over_b).expect("a block was held");
+        assert_eq!(block, 0);
+        assert!((fall - 8.0).abs() < 1e-9, "{fall}");
+        assert!((w.blocks[0].pose.translation.vector.z - 30.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn misses_say_by_how_much() {
+        let mut w = World::new(&scene());
+        let beside = Translation3::new(25.0, 0.0, 0.0) * w.blocks[0].top();
+        match w.suction_on(&beside, &cup()) {
+            Capture::Nothing(Some(m)) => assert!((m.offset - 25.0).abs() < 1e-9),
+            other => panic!("{other:?}"),
+        }
+        let tilted = w.blocks[0].top() * UnitQuaternion::from_euler_angles(0.2, 0.0, 0.0);
+        assert!(matches!(w.suction_on(&tilted, &cup()), Capture::Nothing(_)));
+    }
+}
