@@ -313,8 +313,8 @@ fn ik_diagnostic(e: &IkError, point: &Waypoint, pose: &Pose, what: &str) -> Diag
         )
         .label(format!("closest is branch {branch}"))
         .help(format!(
-            "joint {joint} would need {} deg; its limit is {} deg",
-            short(rad_to_deg(*needed)),
+            "joint {joint} would need {:.1} deg; its limit is {} deg",
+            rad_to_deg(*needed),
             short(rad_to_deg(*limit))
         )),
         IkError::BranchUnavailable {

@@ -58,7 +58,7 @@ impl Elaborator<'_> {
             ExprKind::Binary(op, a, b) => {
                 let x = self.eval(a, ctx)?;
                 let y = self.eval(b, ctx)?;
-                self.binary(*op, (x, a.span), (y, b.span), e.span, ctx)
+                self.binary(*op, (x, a.span), (y, b.span), ctx)
             }
             ExprKind::Call(call) => self.call_builtin(call, ctx),
         }
@@ -69,7 +69,6 @@ impl Elaborator<'_> {
         op: BinOp,
         (x, xs): (Value, Span),
         (y, ys): (Value, Span),
-        span: Span,
         ctx: &Ctx,
     ) -> Result<Value, Reported> {
         use Value::{Number, Quantity, Ratio};
@@ -121,14 +120,10 @@ impl Elaborator<'_> {
         } else {
             Code::Type
         };
-        let mut d = Diagnostic::error(code, span, message)
-            .with_secondary(xs, format!("this is {xk}"))
-            .with_secondary(ys, format!("this is {yk}"));
-        d.primary.text = if matches!(op, BinOp::Add | BinOp::Sub) {
-            format!("`{}` needs two values of one kind", op.symbol())
-        } else {
-            format!("`{}` works on numbers and quantities", op.symbol())
-        };
+        // The right operand is the one that does not fit what came before it.
+        let mut d = Diagnostic::error(code, ys, message)
+            .label(format!("this is {yk}"))
+            .with_secondary(xs, format!("this is {xk}"));
         let help = match (&x, &y) {
             (Number(n), Quantity(_, dim)) | (Quantity(_, dim), Number(n)) => dim
                 .example_unit()

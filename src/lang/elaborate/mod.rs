@@ -192,6 +192,8 @@ struct Elaborator<'a> {
     /// Per file: names bound at its top level anywhere in it, for "bound later" help.
     top_level_bindings: Vec<Vec<(String, Span)>>,
     bindings: Vec<BindingInfo>,
+    /// Names used before their `let`, per file: the later binding counts as used.
+    early_uses: HashSet<(FileId, String)>,
     procs: Vec<Rc<ProcDef>>,
     /// Files being elaborated, importer first (for cycles).
     loading: Vec<FileId>,
@@ -211,6 +213,7 @@ impl<'a> Elaborator<'a> {
             poisoned: Vec::new(),
             top_level_bindings: Vec::new(),
             bindings: Vec::new(),
+            early_uses: HashSet::new(),
             procs: Vec::new(),
             loading: Vec::new(),
             mission: Mission::default(),

@@ -92,10 +92,12 @@ impl Elaborator<'_> {
             return Err(self.report(d));
         }
         let id = self.bindings.len();
+        // A use reported as "bound later" already counts as a use.
+        let used = self.early_uses.remove(&(env.file, name.name.clone()));
         self.bindings.push(BindingInfo {
             name: name.name.clone(),
             span: name.span,
-            used: false,
+            used,
             warn_unused: warn_unused && !name.name.starts_with('_'),
             what,
         });
@@ -137,12 +139,15 @@ impl Elaborator<'_> {
             .find(|(n, span)| *n == name.name && span.start > name.span.start)
             .map(|(_, span)| *span);
         if let Some(later) = later {
+            self.early_uses.insert((env.file, name.name.clone()));
             let line = self.sources.location(later).line;
             d = d.with_secondary(later, "bound here, later").help(format!(
                 "`{}` is bound at line {line}, after this use; move it before",
                 name.name
             ));
         } else if let Some(suggestion) = self.suggest(env, &name.name, extra) {
+            // The misspelt use was meant for this binding: do not also call it unused.
+            let _ = self.lookup(env, &suggestion);
             d = d.help(format!("did you mean `{suggestion}`?"));
         }
         self.report(d)

@@ -45,6 +45,9 @@ fn runs(kind: &StmtKind) -> bool {
 /// How many iterations a loop may have.
 const MAX_LOOP_COUNT: f64 = 1e7;
 
+/// How deeply procedure calls may nest (each level is a recursion of the elaborator).
+const MAX_CALL_DEPTH: usize = 64;
+
 impl Elaborator<'_> {
     pub(super) fn statements(&mut self, statements: &[Stmt], ctx: &mut Ctx) {
         for stmt in statements {
@@ -279,6 +282,19 @@ impl Elaborator<'_> {
             self.report_in(ctx, d);
             return;
         }
+        if ctx.active.len() >= MAX_CALL_DEPTH {
+            let d = Diagnostic::error(
+                Code::TooLarge,
+                call.span,
+                format!("procedure calls nest more than {MAX_CALL_DEPTH} deep here"),
+            )
+            .label("one call too deep")
+            .help(
+                "flatten the procedures: call them one after another instead of inside each other",
+            );
+            self.report_in(ctx, d);
+            return;
+        }
         if call.args.len() != def.params.len() {
             let names: Vec<&str> = def.params.iter().map(|p| p.name.as_str()).collect();
             let d = Diagnostic::error(
@@ -372,7 +388,7 @@ impl Elaborator<'_> {
                 let d = Diagnostic::error(
                     Code::Range,
                     e.span,
-                    format!("a `for` range needs whole numbers, found {}", v.kind()),
+                    format!("a `for` range needs whole numbers, found {v}"),
                 )
                 .label(format!("this is {v}"))
                 .help("write e.g. `for i in 0..3`");

@@ -42,6 +42,17 @@ impl Lower {
         Span::new(self.file, s.start(), s.end())
     }
 
+    /// A statement's span without the whitespace and comment pest lets it end with.
+    fn statement_span(&self, pair: &Pair<'_, Rule>) -> Span {
+        let text = pair.as_str();
+        let code_end = super::code_chars(text)
+            .filter(|(_, c)| !c.is_whitespace())
+            .last()
+            .map_or(0, |(i, c)| i + c.len_utf8());
+        let start = pair.as_span().start();
+        Span::new(self.file, start, start + code_end)
+    }
+
     /// The next child, or an internal error at `parent`.
     #[allow(clippy::unused_self)] // kept a method so every lowering step reads `self.x(...)`
     fn next<'i>(&self, pairs: &mut Pairs<'i, Rule>, parent: Span) -> Result<Pair<'i, Rule>> {
@@ -89,7 +100,7 @@ impl Lower {
     }
 
     fn statement(&self, pair: Pair<'_, Rule>) -> Result<Stmt> {
-        let span = self.span(&pair);
+        let span = self.statement_span(&pair);
         let kind = match pair.as_rule() {
             Rule::import_stmt => self.lower_import(pair, span)?,
             Rule::let_stmt => self.lower_let(pair, span)?,

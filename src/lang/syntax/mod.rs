@@ -39,8 +39,27 @@ pub struct Parsed {
     pub poisoned: Vec<String>,
 }
 
+/// Deepest nesting of `(` and `{` a file may have: the parser and evaluator recurse on it.
+pub const MAX_NESTING: usize = 64;
+
+/// Most operators (`+ - * /`) on one line. An expression never spans lines, so this bounds the
+/// depth of every expression tree, which evaluation walks recursively.
+pub const MAX_OPERATORS_PER_LINE: usize = 256;
+
 /// Parses a whole file, recovering from syntax errors statement by statement.
 pub fn parse_file(file: FileId, text: &str) -> Parsed {
+    if let Some((at, why)) = too_complex(text) {
+        let d = syntax_error(Span::new(file, at, at + 1), why)
+            .label("here")
+            .help("split the expression or the bodies into `let`s and procedures");
+        return Parsed {
+            file: ast::File {
+                statements: Vec::new(),
+            },
+            errors: vec![d],
+            poisoned: Vec::new(),
+        };
+    }
     let mut work = text.to_string();
     let mut errors = Vec::new();
     let mut poisoned = Vec::new();
@@ -93,8 +112,41 @@ pub fn parse_file(file: FileId, text: &str) -> Parsed {
     }
 }
 
+/// Where the text first nests deeper than [`MAX_NESTING`] or puts more than
+/// [`MAX_OPERATORS_PER_LINE`] operators on a line, and which.
+fn too_complex(text: &str) -> Option<(usize, &'static str)> {
+    let mut depth = 0_usize;
+    let mut operators = 0_usize;
+    for (i, c) in code_chars(text) {
+        match c {
+            '(' | '{' => {
+                depth += 1;
+                if depth > MAX_NESTING {
+                    return Some((i, "too deeply nested (more than 64 open `(` and `{`)"));
+                }
+            }
+            ')' | '}' => depth = depth.saturating_sub(1),
+            '+' | '-' | '*' | '/' => {
+                operators += 1;
+                if operators > MAX_OPERATORS_PER_LINE {
+                    return Some((
+                        i,
+                        "too long an expression (more than 256 operators on a line)",
+                    ));
+                }
+            }
+            '\n' => operators = 0,
+            _ => {}
+        }
+    }
+    None
+}
+
 /// Parses a single expression (e.g. the `--from` joint state).
 pub fn parse_expr(file: FileId, text: &str) -> Result<ast::Expr, Diagnostic> {
+    if let Some((at, why)) = too_complex(text) {
+        return Err(syntax_error(Span::new(file, at, at + 1), why));
+    }
     match ArmParser::parse(Rule::lone_expr, text) {
         Ok(mut pairs) => {
             let lower = lower::Lower::new(file);
@@ -131,18 +183,17 @@ fn recovery_region(text: &str, position: usize) -> std::ops::Range<usize> {
     // The line opens a body: extend to where it closes.
     let mut end = line_end;
     for (offset, c) in code_chars(&text[line_end..]) {
+        end = line_end + offset + c.len_utf8();
         match c {
             '{' => depth += 1,
             '}' => {
                 depth -= 1;
                 if depth == 0 {
-                    end = line_end + offset + 1;
                     break;
                 }
             }
             _ => {}
         }
-        end = line_end + offset + 1;
     }
     line_start..end
 }
