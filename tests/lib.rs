@@ -1,9 +1,20 @@
 //! Integration tests, built as one binary: kinematics properties and the `arm` command line.
 
-// A failing check in a test is a panic; helpers here fail the same way.
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+// A failing check in a test is a panic; helpers here fail the same way. Values the code sets
+// exactly are compared exactly; test text is built with `format!`.
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::panic,
+    clippy::float_cmp,
+    clippy::format_push_string
+)]
 
+mod cli_check;
 mod cli_kinematics;
 mod common;
+mod corpus;
 mod euler;
 mod kinematics;
+mod language;
+mod robustness;

@@ -1,0 +1,150 @@
+//! `arm check` as a user and a tool run it: exit codes, JSON, plain output, `--from`.
+
+use crate::common::{arm, code, json};
+
+#[test]
+fn a_clean_script_exits_0_with_a_summary() {
+    let out = arm(&["check", "scripts/lab5_stack.arm"]);
+    assert_eq!(code(&out), 0);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(text.trim(), "scripts/lab5_stack.arm: ok, 18 motions");
+}
+
+#[test]
+fn errors_exit_1_and_warnings_do_not() {
+    let out = arm(&["check", "tests/bad/unit_wait_bare_number.arm"]);
+    assert_eq!(code(&out), 1);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("arm::unit") && text.contains("write `2s`"),
+        "{text}"
+    );
+    assert!(text.trim_end().ends_with("1 error, 0 motions"), "{text}");
+    let out = arm(&["check", "tests/bad/warn_unused_let.arm"]);
+    assert_eq!(code(&out), 0);
+    assert!(String::from_utf8_lossy(&out.stdout).contains("ok, 1 motion, 1 warning"));
+}
+
+#[test]
+fn json_is_one_object_with_the_contract_fields() {
+    let out = arm(&[
+        "check",
+        "tests/bad/limit_pose_target.arm",
+        "--format",
+        "json",
+    ]);
+    assert_eq!(code(&out), 1);
+    let v = json(&out);
+    assert_eq!(v["ok"], false);
+    assert_eq!(v["motions"], 1);
+    let d = &v["diagnostics"][0];
+    assert_eq!(d["severity"], "error");
+    assert_eq!(d["code"], "arm::limit");
+    assert_eq!(d["file"], "tests/bad/limit_pose_target.arm");
+    assert_eq!(d["line"], 1);
+    assert_eq!(d["column"], 7);
+    assert!(d["message"].as_str().unwrap().contains("within the limits"));
+    assert_eq!(
+        d["help"],
+        "joint 2 would need 105.6 deg; its limit is 90 deg"
+    );
+    let out = arm(&["check", "scripts/lab5_stack.arm", "--format", "json"]);
+    assert_eq!(code(&out), 0);
+    let v = json(&out);
+    assert_eq!(v["ok"], true);
+    assert_eq!(v["motions"], 18);
+    assert_eq!(v["diagnostics"].as_array().unwrap().len(), 0);
+}
+
+#[test]
+fn several_files_are_checked_in_one_run() {
+    let out = arm(&[
+        "check",
+        "scripts/lab5_stack.arm",
+        "scripts/square.arm",
+        "--format",
+        "json",
+    ]);
+    assert_eq!(code(&out), 0);
+    assert_eq!(json(&out)["motions"], 18 + 9);
+    let out = arm(&["check", "scripts/square.arm", "tests/bad/reach_too_far.arm"]);
+    assert_eq!(code(&out), 1);
+    assert!(String::from_utf8_lossy(&out.stdout).contains("2 files: 1 error"));
+}
+
+#[test]
+fn piped_output_has_no_colour() {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_arm"))
+        .args(["check", "tests/bad/name_typo.arm"])
+        .env_remove("NO_COLOR")
+        .output()
+        .expect("runs");
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("did you mean `target`?"), "{text}");
+    assert!(!text.contains('\u{1b}'), "{text}");
+}
+
+#[test]
+fn a_missing_file_is_one_line_and_exit_2() {
+    let out = arm(&["check", "no/such/file.arm"]);
+    assert_eq!(code(&out), 2);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("cannot read no/such/file.arm"), "{err}");
+    assert!(!err.contains("panicked"));
+}
+
+#[test]
+fn usage_errors_exit_2() {
+    assert_eq!(code(&arm(&["check"])), 2);
+    assert_eq!(
+        code(&arm(&["check", "scripts/square.arm", "--format", "yaml"])),
+        2
+    );
+}
+
+#[test]
+fn from_sets_the_start_state() {
+    let script = "tests/fixtures/first_line.arm";
+    assert_eq!(
+        code(&arm(&["check", script])),
+        0,
+        "from the zero position the line is fine"
+    );
+    // With the wrist turned over (joint 5 beyond 90 deg) the line would have to flip it back.
+    let out = arm(&[
+        "check",
+        script,
+        "--from",
+        "j(0, 30, 60, 0, 120, 0)",
+        "--format",
+        "json",
+    ]);
+    assert_eq!(code(&out), 1);
+    let v = json(&out);
+    assert_eq!(v["diagnostics"][0]["code"], "arm::branch");
+    assert!(
+        v["diagnostics"][0]["message"]
+            .as_str()
+            .unwrap()
+            .contains("right/up/flip")
+    );
+    for bad in [
+        "j(0, 100, 0, 0, 0, 0)",
+        "p(1, 2, 3, 0, 0, 0)",
+        "j(0, 0)",
+        "nonsense (",
+    ] {
+        let out = arm(&["check", script, "--from", bad]);
+        assert_eq!(code(&out), 2, "{bad}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.starts_with("error: --from"), "{err}");
+        assert_eq!(err.lines().count(), 1, "{err}");
+    }
+    let out = arm(&["check", script, "--from", "j(0, 100, 0, 0, 0, 0)"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("joint 2 = 100 deg is beyond its limit of 90 deg"),
+        "{err}"
+    );
+}
