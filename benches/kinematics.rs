@@ -3,6 +3,9 @@
 //! The target: all solutions of a pose in at most 1 microsecond (median) on the 2-core
 //! development machine. Figures are recorded in `docs/performance.md`.
 
+// A benchmark that cannot set up should stop loudly.
+#![allow(clippy::expect_used, clippy::format_push_string)]
+
 use std::hint::black_box;
 
 use armscript::robot::{Joints, Robot};
