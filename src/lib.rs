@@ -9,5 +9,6 @@ pub mod cli;
 pub mod diagnostic;
 pub mod geometry;
 pub mod lang;
+pub mod plan;
 pub mod robot;
 pub mod world;

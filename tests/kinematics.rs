@@ -484,6 +484,25 @@ fn jacobian_matches_finite_differences() {
 }
 
 #[test]
+fn jacobian_derivative_matches_finite_differences() {
+    let robot = Robot::zju1();
+    let mut rng = ChaCha8Rng::seed_from_u64(14);
+    let h = 1e-6;
+    for _ in 0..200 {
+        let q = random_joints(&robot, &mut rng);
+        let qd = Joints::from_iterator((0..6).map(|_| rng.random_range(-1.5..1.5)));
+        let numeric = (robot.jacobian(&(q + qd * h)) - robot.jacobian(&(q - qd * h))) / (2.0 * h);
+        let analytic = robot.jacobian_derivative(&q, &qd);
+        let scale = numeric.amax().max(1.0);
+        assert!(
+            (numeric - analytic).amax() < 1e-6 * scale,
+            "q {q}: {}",
+            (numeric - analytic).amax()
+        );
+    }
+}
+
+#[test]
 fn joint_velocities_invert_the_jacobian_away_from_singularities() {
     let robot = Robot::zju1();
     let mut rng = ChaCha8Rng::seed_from_u64(9);

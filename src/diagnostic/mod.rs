@@ -64,6 +64,12 @@ pub enum Code {
     Fly,
     /// `suction on` with no block in reach of the cup.
     Suction,
+    /// A line through a singularity.
+    Singularity,
+    /// `in D` shorter than the motion can be.
+    Duration,
+    /// The arm would hit the table, an obstacle or itself.
+    Collision,
     /// A name bound and never used.
     Unused,
     /// A file that cannot be read.
@@ -92,6 +98,9 @@ impl Code {
             Code::Branch => "arm::branch",
             Code::Fly => "arm::fly",
             Code::Suction => "arm::suction",
+            Code::Singularity => "arm::singularity",
+            Code::Duration => "arm::duration",
+            Code::Collision => "arm::collision",
             Code::Unused => "arm::unused",
             Code::Io => "arm::io",
             Code::TooLarge => "arm::too-large",

@@ -1,0 +1,569 @@
+//! `moveL`: the straight tool line, parameterized along the path and timed so that neither the
+//! linear settings nor any joint's velocity or acceleration limit is exceeded anywhere.
+//!
+//! The path is `p(u) = p0 + u (p1 - p0)`, `R(u) = R0 exp(u w)` (slerp), `u` in `[0, 1]`; its
+//! tool twist per unit `u` is a constant `T`. Joint values are IK at the pose itself, on the
+//! branch the line starts on (nearest the grid point, so it cannot jump); joint rates follow
+//! from `J q' = T` and `q'' = -J^-1 J-dot(q, q') q'`, so `qd = q' u-dot` and
+//! `qdd = q'' u-dot^2 + q' u-ddot`.
+//!
+//! Timing: the path is cut into zones; each zone has a speed cap (the linear speed, every joint's
+//! speed limit through `q'`, and a cap from `q''` that leaves half of each joint's acceleration
+//! for speeding up) and an acceleration cap (what the joints have left), taken over the zone and
+//! its neighbours' grid points. Zone boundary speeds are chosen by a backward and a forward pass
+//! (each zone can change between them), and each zone is a jerk-limited [`SCurve`], so the line
+//! slows down exactly where the joints need it. The result is then sampled and any zone that
+//! still overshoots is tightened and re-planned.
+
+use nalgebra::{Translation3, UnitQuaternion, Vector3, Vector6};
+
+use super::scurve::{Limits, SCurve};
+use super::spline::JointState;
+use crate::geometry::Pose;
+use crate::robot::{Branch, DOF, IkError, Joints, Robot};
+
+/// Grid spacing along the line: one point per mm and per degree of rotation.
+const GRID_PER_MM: f64 = 1.0;
+const GRID_PER_DEG: f64 = 1.0;
+const MIN_GRID: usize = 16;
+const MAX_GRID: usize = 4000;
+
+/// Below this singularity measure (smallest scaled singular value) the line is taken to cross a
+/// singularity: joint speeds there are unbounded.
+pub const LINE_SINGULAR: f64 = 2e-3;
+
+/// Largest joint step between two grid points (rad) that is still continuous motion.
+const MAX_GRID_STEP: f64 = 0.25;
+
+/// Fraction of the limits the zone caps use, against variation between grid points.
+const ZONE_SAFETY: f64 = 0.97;
+
+/// Grid points per zone (before merging zones with equal caps).
+const GRID_PER_ZONE: usize = 10;
+
+/// Re-planning rounds when sampling finds a zone over its limits.
+const TIGHTEN_ROUNDS: usize = 12;
+
+/// Why a line cannot be drawn.
+#[derive(Clone, Debug, PartialEq)]
+pub enum LineError {
+    /// The pose this far along the line has no solution on the line's branch.
+    Unreachable {
+        /// Distance from the start, mm.
+        at_mm: f64,
+        /// Why.
+        error: IkError,
+    },
+    /// The line passes (too near) a singularity here.
+    Singular {
+        /// Distance from the start, mm.
+        at_mm: f64,
+        /// Which one: `shoulder`, `elbow` or `wrist`.
+        which: &'static str,
+    },
+    /// A joint would jump here (the branch's solution is not continuous along the line).
+    Jump {
+        /// Distance from the start, mm.
+        at_mm: f64,
+        /// 1-based joint.
+        joint: usize,
+    },
+}
+
+/// Joint state, first and second derivative along `u` at one grid point.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct GridPoint {
+    q: Joints,
+    dq: Joints,
+    ddq: Joints,
+}
+
+/// The geometric line, analysed.
+#[derive(Clone, Debug)]
+pub struct LinePath {
+    robot: Robot,
+    start: Pose,
+    position_delta: Vector3<f64>,
+    rotation_delta: Vector3<f64>,
+    twist: Vector6<f64>,
+    branch: Branch,
+    grid: Vec<GridPoint>,
+}
+
+impl LinePath {
+    /// Analyses the line from joint state `from` (whose tool pose is its start) to `end`, on
+    /// `branch`. `robot` carries the tool in effect.
+    pub fn analyse(
+        robot: &Robot,
+        from: &Joints,
+        end: &Pose,
+        branch: Branch,
+    ) -> Result<LinePath, LineError> {
+        let start = robot.fk(from);
+        let position_delta = end.translation.vector - start.translation.vector;
+        let rotation_delta = (start.rotation.inverse() * end.rotation).scaled_axis();
+        let length = position_delta.norm();
+        let angle = rotation_delta.norm();
+        let mut twist = Vector6::zeros();
+        twist.fixed_rows_mut::<3>(0).copy_from(&position_delta);
+        twist
+            .fixed_rows_mut::<3>(3)
+            .copy_from(&(start.rotation * rotation_delta));
+        let steps = ((length * GRID_PER_MM)
+            .max(angle.to_degrees() * GRID_PER_DEG)
+            .ceil() as usize)
+            .clamp(MIN_GRID, MAX_GRID);
+        let mut path = LinePath {
+            robot: robot.clone(),
+            start,
+            position_delta,
+            rotation_delta,
+            twist,
+            branch,
+            grid: Vec::with_capacity(steps + 1),
+        };
+        let mut previous = *from;
+        for k in 0..=steps {
+            let u = k as f64 / steps as f64;
+            let at_mm = u * length;
+            let q = if k == 0 {
+                *from
+            } else {
+                path.robot
+                    .ik_on_branch(&path.pose_at(u), branch, &previous)
+                    .map_err(|error| LineError::Unreachable { at_mm, error })?
+                    .joints
+            };
+            if let Some(joint) = (0..DOF).find(|&i| (q[i] - previous[i]).abs() > MAX_GRID_STEP) {
+                return Err(LineError::Jump {
+                    at_mm,
+                    joint: joint + 1,
+                });
+            }
+            if path.robot.singularity_measure(&q) < LINE_SINGULAR {
+                return Err(LineError::Singular {
+                    at_mm,
+                    which: nearest_singularity(&path.robot, &q),
+                });
+            }
+            let (dq, ddq) = path.rates(&q).ok_or(LineError::Singular {
+                at_mm,
+                which: nearest_singularity(&path.robot, &q),
+            })?;
+            path.grid.push(GridPoint { q, dq, ddq });
+            previous = q;
+        }
+        Ok(path)
+    }
+
+    /// Path length, mm.
+    pub fn length(&self) -> f64 {
+        self.position_delta.norm()
+    }
+
+    /// Whether the line does not move at all.
+    pub fn is_still(&self) -> bool {
+        self.length() < 1e-9 && self.rotation_delta.norm() < 1e-12
+    }
+
+    /// The tool twist per unit `u` (mm and rad), base frame.
+    pub fn twist(&self) -> Vector6<f64> {
+        self.twist
+    }
+
+    /// The branch the line keeps.
+    pub fn branch(&self) -> Branch {
+        self.branch
+    }
+
+    /// The robot (with its tool) the line was planned for.
+    pub fn robot(&self) -> &Robot {
+        &self.robot
+    }
+
+    /// The ideal tool pose at `u`.
+    pub fn pose_at(&self, u: f64) -> Pose {
+        Pose::from_parts(
+            Translation3::from(self.start.translation.vector + self.position_delta * u),
+            self.start.rotation * UnitQuaternion::from_scaled_axis(self.rotation_delta * u),
+        )
+    }
+
+    /// `q'` and `q''` at joint state `q`.
+    fn rates(&self, q: &Joints) -> Option<(Joints, Joints)> {
+        let lu = self.robot.jacobian(q).lu();
+        let dq = lu.solve(&self.twist)?;
+        let ddq = lu.solve(&-(self.robot.jacobian_derivative(q, &dq) * dq))?;
+        Some((dq, ddq))
+    }
+
+    /// The grid point nearest `u`, and the interpolated `q'` and `q''` there.
+    fn grid_at(&self, u: f64) -> (Joints, Joints, Joints) {
+        let n = self.grid.len() - 1;
+        let x = (u.clamp(0.0, 1.0) * n as f64).min(n as f64);
+        let k = (x.floor() as usize).min(n.saturating_sub(1));
+        let f = x - k as f64;
+        let (a, b) = (&self.grid[k], &self.grid[(k + 1).min(n)]);
+        let nearest = if f < 0.5 { a.q } else { b.q };
+        (nearest, a.dq.lerp(&b.dq, f), a.ddq.lerp(&b.ddq, f))
+    }
+
+    /// The joint state at `u` moving at `u-dot` and `u-ddot`: IK at the pose itself.
+    pub fn state_at(&self, u: f64, ud: f64, udd: f64) -> JointState {
+        let (hint, dq_grid, ddq_grid) = self.grid_at(u);
+        let q = self
+            .robot
+            .ik_on_branch(&self.pose_at(u), self.branch, &hint)
+            .map_or(hint, |s| s.joints);
+        let (dq, ddq) = self.rates(&q).unwrap_or((dq_grid, ddq_grid));
+        JointState {
+            q,
+            qd: dq * ud,
+            qdd: ddq * (ud * ud) + dq * udd,
+            qddd: Joints::zeros(),
+        }
+    }
+
+    /// The joint velocity per unit `u` and its derivative at the start (`at_end` false) or end.
+    pub fn rates_at_end(&self, at_end: bool) -> (Joints, Joints) {
+        let p = if at_end {
+            self.grid[self.grid.len() - 1]
+        } else {
+            self.grid[0]
+        };
+        (p.dq, p.ddq)
+    }
+}
+
+/// The singularity `q` is nearest: the smallest of the shoulder, elbow and wrist measures.
+fn nearest_singularity(robot: &Robot, q: &Joints) -> &'static str {
+    let dh = robot.dh();
+    let frames = robot.link_frames(q).frames;
+    let p5 = frames[5].translation.vector;
+    let x1 = frames[1].rotation * Vector3::x();
+    let r = p5.x.hypot(p5.y).max(1e-12);
+    let shoulder = (x1.x * p5.x + x1.y * p5.y).abs() / r;
+    let elbow = (q[2] + dh[2].theta_offset).sin().abs();
+    let wrist = (q[4] + dh[4].theta_offset).sin().abs();
+    if wrist <= elbow && wrist <= shoulder {
+        "wrist"
+    } else if elbow <= shoulder {
+        "elbow"
+    } else {
+        "shoulder"
+    }
+}
+
+/// The limits a line is timed under.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LineLimits {
+    /// Tool speed along the line, mm/s.
+    pub speed: f64,
+    /// Tool acceleration along the line, mm/s^2.
+    pub accel: f64,
+    /// Per joint: speed and acceleration limits (jerk unused).
+    pub joints: [Limits; DOF],
+    /// Path jerk per unit of path acceleration (1/s): the ramp the joints' jerk setting implies.
+    pub jerk_per_accel: f64,
+}
+
+/// One zone of the line, from `u0`, timed by one profile.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Zone {
+    u0: f64,
+    start: f64,
+    profile: SCurve,
+}
+
+/// Speed and acceleration caps of a zone, in `u` units.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Caps {
+    speed: f64,
+    accel: f64,
+}
+
+/// A timed line.
+#[derive(Clone, Debug)]
+pub struct LineProfile {
+    path: LinePath,
+    zones: Vec<Zone>,
+    duration: f64,
+}
+
+impl LineProfile {
+    /// Times `path` under `limits`, entering at most at `entry` and leaving at most at `exit`
+    /// (tool speeds, mm/s; 0 for rest). The speeds it uses may be lower; read them back with
+    /// [`LineProfile::entry_speed`] and [`LineProfile::exit_speed`].
+    pub fn plan(path: LinePath, limits: &LineLimits, entry: f64, exit: f64) -> LineProfile {
+        if path.is_still() {
+            return LineProfile {
+                path,
+                zones: Vec::new(),
+                duration: 0.0,
+            };
+        }
+        let fine = zone_bounds(path.grid.len() - 1);
+        let (bounds, mut caps) = merged(&fine, &zone_caps(&path, limits, &fine));
+        // Tool speeds (mm/s) to path-parameter speeds; a pure rotation has no tool speed limit.
+        let per_mm = |speed: f64| {
+            if path.length() > 0.0 {
+                speed / path.length()
+            } else if speed > 0.0 {
+                f64::INFINITY
+            } else {
+                0.0
+            }
+        };
+        let mut zones = Vec::new();
+        for _ in 0..TIGHTEN_ROUNDS {
+            zones = schedule(
+                &bounds,
+                &caps,
+                limits.jerk_per_accel,
+                per_mm(entry),
+                per_mm(exit),
+            );
+            let over = overshoot(&path, &zones, limits);
+            if over.iter().all(|(v, a)| *v <= 1.0 && *a <= 1.0) {
+                break;
+            }
+            for (cap, (v, a)) in caps.iter_mut().zip(over) {
+                if v > 1.0 {
+                    cap.speed /= v * 1.01;
+                }
+                if a > 1.0 {
+                    cap.accel /= a * 1.01;
+                    cap.speed /= (a * 1.01).sqrt();
+                }
+            }
+        }
+        let duration = zones.last().map_or(0.0, |z| z.start + z.profile.duration());
+        LineProfile {
+            path,
+            zones,
+            duration,
+        }
+    }
+
+    /// The same line `factor` (>= 1) times slower (for `in D`).
+    #[must_use]
+    pub fn stretched(mut self, factor: f64) -> LineProfile {
+        let mut t = 0.0;
+        for z in &mut self.zones {
+            z.profile = z.profile.stretched(factor);
+            z.start = t;
+            t += z.profile.duration();
+        }
+        self.duration = t;
+        self
+    }
+
+    /// Duration, s.
+    pub fn duration(&self) -> f64 {
+        self.duration
+    }
+
+    /// The path.
+    pub fn path(&self) -> &LinePath {
+        &self.path
+    }
+
+    /// Tool speed at the start, mm/s.
+    pub fn entry_speed(&self) -> f64 {
+        self.zones.first().map_or(0.0, |z| z.profile.start_speed()) * self.path.length()
+    }
+
+    /// Tool speed at the end, mm/s.
+    pub fn exit_speed(&self) -> f64 {
+        self.zones.last().map_or(0.0, |z| z.profile.end_speed()) * self.path.length()
+    }
+
+    /// Path parameter `u`, its rate and acceleration at time `t`.
+    pub fn progress(&self, t: f64) -> (f64, f64, f64) {
+        let Some(last) = self.zones.last() else {
+            return (1.0, 0.0, 0.0);
+        };
+        let index = self
+            .zones
+            .partition_point(|z| z.start <= t)
+            .saturating_sub(1);
+        let z = self.zones.get(index).unwrap_or(last);
+        let s = z.profile.sample(t - z.start);
+        (z.u0 + s.s, s.v, s.a)
+    }
+
+    /// Joint state at time `t`.
+    pub fn sample(&self, t: f64) -> JointState {
+        let (u, ud, udd) = self.progress(t);
+        if self.zones.is_empty() {
+            let q = self.path.grid[0].q;
+            return JointState {
+                q,
+                qd: Joints::zeros(),
+                qdd: Joints::zeros(),
+                qddd: Joints::zeros(),
+            };
+        }
+        self.path.state_at(u, ud, udd)
+    }
+}
+
+/// Grid index ranges of the zones, before merging.
+fn zone_bounds(steps: usize) -> Vec<(usize, usize)> {
+    let count = (steps / GRID_PER_ZONE).max(1);
+    (0..count)
+        .map(|z| (z * steps / count, (z + 1) * steps / count))
+        .collect()
+}
+
+/// Neighbouring zones whose caps agree within this ratio are merged (taking the lower caps), so
+/// that speeding up is not interrupted at every zone boundary.
+const MERGE_RATIO: f64 = 0.95;
+
+/// Zones merged where their caps agree.
+fn merged(bounds: &[(usize, usize)], caps: &[Caps]) -> (Vec<(usize, usize)>, Vec<Caps>) {
+    let mut out_bounds: Vec<(usize, usize)> = Vec::new();
+    let mut out_caps: Vec<Caps> = Vec::new();
+    for (b, c) in bounds.iter().zip(caps) {
+        let close = |x: f64, y: f64| x.min(y) >= MERGE_RATIO * x.max(y);
+        match (out_bounds.last_mut(), out_caps.last_mut()) {
+            (Some(last_b), Some(last_c))
+                if close(last_c.speed, c.speed) && close(last_c.accel, c.accel) =>
+            {
+                last_b.1 = b.1;
+                last_c.speed = last_c.speed.min(c.speed);
+                last_c.accel = last_c.accel.min(c.accel);
+            }
+            _ => {
+                out_bounds.push(*b);
+                out_caps.push(*c);
+            }
+        }
+    }
+    (out_bounds, out_caps)
+}
+
+/// Speed and acceleration caps per zone (in `u` units), from the grid points of the zone and
+/// its neighbours.
+fn zone_caps(path: &LinePath, limits: &LineLimits, bounds: &[(usize, usize)]) -> Vec<Caps> {
+    let length = path.length();
+    let last = path.grid.len() - 1;
+    bounds
+        .iter()
+        .map(|&(a, b)| {
+            let points = &path.grid[a.saturating_sub(1)..=(b + 1).min(last)];
+            let mut speed = if length > 0.0 {
+                limits.speed / length
+            } else {
+                f64::INFINITY
+            };
+            for p in points {
+                for (i, l) in limits.joints.iter().enumerate() {
+                    if p.dq[i].abs() > 0.0 {
+                        speed = speed.min(l.v / p.dq[i].abs());
+                    }
+                    if p.ddq[i].abs() > 0.0 {
+                        speed = speed.min((0.5 * l.a / p.ddq[i].abs()).sqrt());
+                    }
+                }
+            }
+            speed *= ZONE_SAFETY;
+            let mut accel = if length > 0.0 {
+                limits.accel / length
+            } else {
+                f64::INFINITY
+            };
+            for p in points {
+                for (i, l) in limits.joints.iter().enumerate() {
+                    if p.dq[i].abs() > 0.0 {
+                        let left = l.a * ZONE_SAFETY - p.ddq[i].abs() * speed * speed;
+                        accel = accel.min(left.max(0.0) / p.dq[i].abs());
+                    }
+                }
+            }
+            Caps { speed, accel }
+        })
+        .collect()
+}
+
+/// Boundary speeds by a backward and a forward pass, then one profile per zone.
+fn schedule(
+    bounds: &[(usize, usize)],
+    caps: &[Caps],
+    jerk_per_accel: f64,
+    entry: f64,
+    exit: f64,
+) -> Vec<Zone> {
+    let steps = bounds.last().map_or(1, |b| b.1) as f64;
+    let limits: Vec<Limits> = caps
+        .iter()
+        .map(|c| Limits {
+            v: c.speed,
+            a: c.accel.max(1e-12),
+            j: (c.accel * jerk_per_accel).max(1e-12),
+        })
+        .collect();
+    let n = bounds.len();
+    let mut speeds = vec![0.0; n + 1];
+    speeds[0] = entry.min(limits[0].v);
+    speeds[n] = exit.min(limits[n - 1].v);
+    for k in 1..n {
+        speeds[k] = limits[k - 1].v.min(limits[k].v);
+    }
+    let distance = |k: usize| (bounds[k].1 - bounds[k].0) as f64 / steps;
+    for k in (0..n).rev() {
+        speeds[k] = speeds[k].min(SCurve::max_speed_change(
+            distance(k),
+            speeds[k + 1],
+            &limits[k],
+        ));
+    }
+    for k in 0..n {
+        speeds[k + 1] =
+            speeds[k + 1].min(SCurve::max_speed_change(distance(k), speeds[k], &limits[k]));
+    }
+    let mut zones = Vec::with_capacity(n);
+    let mut t = 0.0;
+    for k in 0..n {
+        let d = distance(k);
+        let profile = SCurve::plan(d, speeds[k], speeds[k + 1], &limits[k])
+            .or_else(|| {
+                // Rounding at the feasibility boundary: leave a hair slower.
+                let v1 = speeds[k + 1]
+                    .min(SCurve::max_speed_change(d, speeds[k], &limits[k]) * (1.0 - 1e-9));
+                speeds[k + 1] = v1;
+                SCurve::plan(d, speeds[k], v1, &limits[k])
+            })
+            .unwrap_or_else(|| SCurve::rest_to_rest(d, &limits[k]));
+        zones.push(Zone {
+            u0: bounds[k].0 as f64 / steps,
+            start: t,
+            profile,
+        });
+        t += profile.duration();
+    }
+    zones
+}
+
+/// Per zone, the worst joint velocity and acceleration ratio to the limits, from the grid's
+/// `q'` and `q''` (the dense check later samples IK itself).
+fn overshoot(path: &LinePath, zones: &[Zone], limits: &LineLimits) -> Vec<(f64, f64)> {
+    zones
+        .iter()
+        .map(|z| {
+            let mut worst = (0.0_f64, 0.0_f64);
+            let samples = 48;
+            for k in 0..=samples {
+                let s = z
+                    .profile
+                    .sample(z.profile.duration() * f64::from(k) / f64::from(samples));
+                let (_, dq, ddq) = path.grid_at(z.u0 + s.s);
+                for (i, l) in limits.joints.iter().enumerate() {
+                    worst.0 = worst.0.max((dq[i] * s.v).abs() / l.v);
+                    worst.1 = worst.1.max((ddq[i] * s.v * s.v + dq[i] * s.a).abs() / l.a);
+                }
+            }
+            worst
+        })
+        .collect()
+}

@@ -1,0 +1,783 @@
+//! The trajectory compiler: a checked mission into timed, limit-respecting segments.
+//!
+//! Motions joined by `fly` form a *chain* that starts and ends at rest. Within a chain:
+//!
+//! - each `moveL` is a [`line::LineProfile`], timed first; lines that fly into each other
+//!   agree on the speed where they meet (a backward then a forward pass), and must be collinear
+//!   (a corner cannot be passed without stopping);
+//! - consecutive `moveJ`s (with their `via` points) form one [`spline::Spline`] through every
+//!   point, starting and ending with the velocity and acceleration of the line next to them
+//!   (the line's speed mapped through the inverse Jacobian) or at rest;
+//! - a lone rest-to-rest `moveJ` without `via` is instead the time-optimal synchronized
+//!   S-curve ([`scurve::SCurve`]): every joint on one straight joint-space line, one profile,
+//!   as fast as the joint that needs longest allows.
+//!
+//! `wait` holds; `suction` and `log` are events at the time the arm gets there (inside a chain,
+//! as it passes the target). `in D` stretches a motion to exactly `D`, or is an error whose help
+//! gives the shortest feasible duration. Pure: no clocks, no I/O.
+
+pub mod line;
+pub mod scurve;
+pub mod spline;
+pub mod trajectory;
+
+use std::sync::Arc;
+
+use line::{LineError, LineLimits, LinePath, LineProfile};
+use scurve::{Limits, SCurve};
+use spline::{Boundary, Spline};
+use trajectory::{Event, EventKind, Motion, Segment, SegmentKind, Trajectory};
+
+use crate::check::{ResolvedMove, Step};
+use crate::diagnostic::{Code, Diagnostic, Diagnostics};
+use crate::geometry::{Pose, rad_to_deg};
+use crate::lang::mission::{Instruction, InstructionKind, Mission, Move, MoveKind, Target};
+use crate::lang::value::short;
+use crate::robot::{DOF, IkError, Joints, Robot};
+
+/// Plans `mission` (whose instructions `steps` resolved, one each) for `robot`.
+pub fn plan(mission: &Mission, steps: &[&Step], robot: &Robot) -> Result<Trajectory, Diagnostics> {
+    let start = steps
+        .iter()
+        .find_map(|s| match s {
+            Step::Move(m) => Some(m.start),
+            _ => None,
+        })
+        .unwrap_or_else(Joints::zeros);
+    let mut planner = Planner {
+        mission,
+        robot,
+        diagnostics: Diagnostics::new(),
+        trajectory: Trajectory {
+            segments: Vec::new(),
+            events: Vec::new(),
+            start,
+        },
+        time: 0.0,
+        q: start,
+    };
+    let n = mission.instructions.len().min(steps.len());
+    let mut i = 0;
+    while i < n {
+        let instruction = &mission.instructions[i];
+        match &instruction.kind {
+            InstructionKind::Move(_) => {
+                let end = chain_end(mission, i);
+                planner.chain(i, end, steps);
+                i = end + 1;
+            }
+            InstructionKind::Wait(d) => {
+                planner.push(i, SegmentKind::Wait, *d, Motion::Hold(planner.q));
+                i += 1;
+            }
+            InstructionKind::Suction(on) => {
+                planner.event(i, EventKind::Suction(*on));
+                i += 1;
+            }
+            InstructionKind::Log(text) => {
+                planner.event(i, EventKind::Log(text.clone()));
+                i += 1;
+            }
+        }
+    }
+    if planner.diagnostics.has_errors() {
+        Err(planner.diagnostics)
+    } else {
+        Ok(planner.trajectory)
+    }
+}
+
+/// The last motion of the chain starting at motion `first`: follow `fly` through the
+/// suction and log statements between motions.
+fn chain_end(mission: &Mission, first: usize) -> usize {
+    let list = &mission.instructions;
+    let mut last = first;
+    loop {
+        let InstructionKind::Move(mv) = &list[last].kind else {
+            return last;
+        };
+        if mv.fly.is_none() {
+            return last;
+        }
+        let next = (last + 1..list.len()).find(|&k| {
+            !matches!(
+                list[k].kind,
+                InstructionKind::Suction(_) | InstructionKind::Log(_)
+            )
+        });
+        match next {
+            Some(k) if matches!(list[k].kind, InstructionKind::Move(_)) => last = k,
+            _ => return last,
+        }
+    }
+}
+
+/// The joint limits a motion runs under: the arm's limits scaled by the `speed` and `accel`
+/// ratios, capped by absolute caps, with the jerk setting.
+pub fn joint_limits(robot: &Robot, mv: &Move) -> [Limits; DOF] {
+    let l = &mv.limits;
+    std::array::from_fn(|i| {
+        let arm = &robot.limits()[i];
+        Limits {
+            v: (arm.max_velocity * l.joint_speed).min(l.joint_speed_cap.unwrap_or(f64::INFINITY)),
+            a: (arm.max_acceleration * l.joint_accel)
+                .min(l.joint_accel_cap.unwrap_or(f64::INFINITY)),
+            j: l.joint_jerk,
+        }
+    })
+}
+
+/// The limits a line runs under.
+fn line_limits(robot: &Robot, mv: &Move) -> LineLimits {
+    let joints = joint_limits(robot, mv);
+    let top_accel = joints.iter().map(|l| l.a).fold(0.0, f64::max);
+    LineLimits {
+        speed: mv.limits.linear_speed,
+        accel: mv.limits.linear_accel,
+        joints,
+        jerk_per_accel: mv.limits.joint_jerk / top_accel.max(1e-12),
+    }
+}
+
+/// One motion of a chain.
+struct ChainMotion<'m> {
+    index: usize,
+    mv: &'m Move,
+    resolved: &'m ResolvedMove,
+    /// Suction and log statements right after it (they happen as it ends).
+    after: Vec<(usize, EventKind)>,
+}
+
+/// A chain in parts: lines, and runs of joint moves between them.
+enum Part {
+    Line {
+        motion: usize,
+        path: Option<Box<LinePath>>,
+        profile: Option<Box<LineProfile>>,
+    },
+    Joints {
+        motions: Vec<usize>,
+    },
+}
+
+struct Planner<'a> {
+    mission: &'a Mission,
+    robot: &'a Robot,
+    diagnostics: Diagnostics,
+    trajectory: Trajectory,
+    time: f64,
+    q: Joints,
+}
+
+impl Planner<'_> {
+    fn push(&mut self, instruction: usize, kind: SegmentKind, duration: f64, motion: Motion) {
+        self.trajectory.segments.push(Segment {
+            start: self.time,
+            duration,
+            instruction,
+            kind,
+            motion,
+        });
+        self.time += duration;
+    }
+
+    fn event(&mut self, instruction: usize, kind: EventKind) {
+        let segment_kind = match kind {
+            EventKind::Suction(_) => SegmentKind::Suction,
+            EventKind::Log(_) => SegmentKind::Log,
+        };
+        self.trajectory.events.push(Event {
+            time: self.time,
+            instruction,
+            kind,
+        });
+        self.push(instruction, segment_kind, 0.0, Motion::Hold(self.q));
+    }
+
+    fn report(&mut self, instruction: &Instruction, d: Diagnostic) {
+        self.diagnostics.push(d.called_from(&instruction.calls));
+    }
+
+    /// Plans the chain of motions from instruction `first` to `last`.
+    fn chain(&mut self, first: usize, last: usize, steps: &[&Step]) {
+        let mut motions: Vec<ChainMotion<'_>> = Vec::new();
+        let instructions = &self.mission.instructions;
+        for (k, (instruction, step)) in instructions
+            .iter()
+            .zip(steps)
+            .enumerate()
+            .take(last + 1)
+            .skip(first)
+        {
+            match (&instruction.kind, *step) {
+                (InstructionKind::Move(mv), Step::Move(resolved)) => motions.push(ChainMotion {
+                    index: k,
+                    mv,
+                    resolved,
+                    after: Vec::new(),
+                }),
+                (InstructionKind::Suction(on), _) => {
+                    if let Some(m) = motions.last_mut() {
+                        m.after.push((k, EventKind::Suction(*on)));
+                    }
+                }
+                (InstructionKind::Log(text), _) => {
+                    if let Some(m) = motions.last_mut() {
+                        m.after.push((k, EventKind::Log(text.clone())));
+                    }
+                }
+                _ => {}
+            }
+        }
+        let mut parts: Vec<Part> = Vec::new();
+        for (m, motion) in motions.iter().enumerate() {
+            if motion.mv.kind == MoveKind::Linear {
+                parts.push(Part::Line {
+                    motion: m,
+                    path: self.analyse_line(motion).map(Box::new),
+                    profile: None,
+                });
+            } else if let Some(Part::Joints { motions }) = parts.last_mut() {
+                motions.push(m);
+            } else {
+                parts.push(Part::Joints { motions: vec![m] });
+            }
+        }
+        if parts
+            .iter()
+            .any(|p| matches!(p, Part::Line { path: None, .. }))
+        {
+            return;
+        }
+        if !self.check_corners(&motions, &parts) {
+            return;
+        }
+        self.time_lines(&motions, &mut parts);
+        for (p, part) in parts.iter().enumerate() {
+            let before = p.checked_sub(1).and_then(|k| line_end(&parts[k], true));
+            let after =
+                line_end(parts.get(p + 1).unwrap_or(part), false).filter(|_| p + 1 < parts.len());
+            match part {
+                Part::Line {
+                    motion,
+                    profile: Some(profile),
+                    ..
+                } => {
+                    let m = &motions[*motion];
+                    self.push(
+                        m.index,
+                        SegmentKind::MoveL,
+                        profile.duration(),
+                        Motion::Line(Arc::new(profile.as_ref().clone())),
+                    );
+                    self.q = m.resolved.end;
+                    self.after(m);
+                }
+                Part::Line { .. } => return,
+                Part::Joints { motions: run } => {
+                    if !self.joint_run(&motions, run, before, after) {
+                        return;
+                    }
+                }
+            }
+        }
+    }
+
+    /// Runs the suction and log statements that follow a motion.
+    fn after(&mut self, m: &ChainMotion<'_>) {
+        for (index, kind) in m.after.clone() {
+            self.event(index, kind);
+        }
+    }
+
+    fn analyse_line(&mut self, m: &ChainMotion<'_>) -> Option<LinePath> {
+        let tooled = self.robot.clone().with_tool(m.mv.tool);
+        let end: Pose = match m.mv.target.target {
+            Target::Pose(p) => p,
+            Target::Joints(q) => tooled.fk(&q),
+        };
+        let branch = m
+            .resolved
+            .branch
+            .unwrap_or_else(|| tooled.branch_of(&m.resolved.start).0);
+        match LinePath::analyse(&tooled, &m.resolved.start, &end, branch) {
+            Ok(path) => Some(path),
+            Err(e) => {
+                let instruction = &self.mission.instructions[m.index];
+                let d = line_error(&e, m.mv.target.span, &branch.to_string());
+                self.report(instruction, d);
+                None
+            }
+        }
+    }
+
+    /// Lines that fly into each other must be collinear: the tool cannot pass a corner with a
+    /// continuous velocity.
+    fn check_corners(&mut self, motions: &[ChainMotion<'_>], parts: &[Part]) -> bool {
+        for pair in parts.windows(2) {
+            if let (
+                Part::Line {
+                    motion: a,
+                    path: Some(pa),
+                    ..
+                },
+                Part::Line {
+                    motion: b,
+                    path: Some(pb),
+                    ..
+                },
+            ) = (&pair[0], &pair[1])
+            {
+                let (ta, tb) = (pa.twist(), pb.twist());
+                let cos = ta.dot(&tb) / (ta.norm() * tb.norm()).max(1e-300);
+                if pa.is_still() || pb.is_still() || cos > 1.0 - 1e-9 {
+                    continue;
+                }
+                let la = pa.twist().fixed_rows::<3>(0).into_owned();
+                let lb = pb.twist().fixed_rows::<3>(0).into_owned();
+                let angle = rad_to_deg(la.angle(&lb));
+                let first = &motions[*a];
+                let fly = first.mv.fly.unwrap_or(first.mv.target.span);
+                let instruction = &self.mission.instructions[first.index];
+                let d = Diagnostic::error(
+                    Code::Fly,
+                    fly,
+                    "the tool cannot fly through this corner between two lines",
+                )
+                .label(format!("the lines meet at {} deg", short(angle)))
+                .with_secondary(motions[*b].mv.target.span, "the next line goes here")
+                .help(
+                    "a corner can only be passed by stopping: remove `fly`, or round the \
+                     corner with a `moveJ` between the lines",
+                );
+                self.report(instruction, d);
+                return false;
+            }
+        }
+        true
+    }
+
+    /// Times every line of the chain: the speed where a line meets another is agreed by a
+    /// backward pass (the most each can enter at) and a forward pass (what each leaves at).
+    fn time_lines(&mut self, motions: &[ChainMotion<'_>], parts: &mut [Part]) {
+        let count = parts.len();
+        let kinds: Vec<bool> = parts
+            .iter()
+            .map(|p| matches!(p, Part::Line { .. }))
+            .collect();
+        let entry_cap = |k: usize| if k == 0 { 0.0 } else { f64::INFINITY };
+        let exit_cap = |k: usize| if k + 1 == count { 0.0 } else { f64::INFINITY };
+        // Backward: each line's exit is capped by the entry the next line can take.
+        for k in (0..count).rev().filter(|&k| kinds[k]) {
+            let exit = if k + 1 < count && kinds[k + 1] {
+                line_speed(parts, k + 1, false)
+            } else {
+                exit_cap(k)
+            };
+            self.replan_line(motions, parts, k, entry_cap(k), exit);
+        }
+        // Forward: each line enters at what the previous one leaves at.
+        for k in (1..count).filter(|&k| kinds[k] && kinds[k - 1]) {
+            let entry = line_speed(parts, k - 1, true);
+            let exit = if k + 1 < count && kinds[k + 1] {
+                line_speed(parts, k + 1, false)
+            } else {
+                exit_cap(k)
+            };
+            self.replan_line(motions, parts, k, entry, exit);
+        }
+        self.stretch_lines(motions, parts);
+    }
+
+    /// `in D` on lines: stretch them, then let neighbouring lines meet the stretched speeds.
+    fn stretch_lines(&mut self, motions: &[ChainMotion<'_>], parts: &mut [Part]) {
+        let count = parts.len();
+        let kinds: Vec<bool> = parts
+            .iter()
+            .map(|p| matches!(p, Part::Line { .. }))
+            .collect();
+        let rest_cap = |k: usize, exit: bool| {
+            if (exit && k + 1 == count) || (!exit && k == 0) {
+                0.0
+            } else {
+                f64::INFINITY
+            }
+        };
+        let mut stretched = vec![false; count];
+        for (k, part) in parts.iter_mut().enumerate() {
+            let Part::Line {
+                motion,
+                profile: Some(profile),
+                ..
+            } = part
+            else {
+                continue;
+            };
+            let m = &motions[*motion];
+            if let Some((d, span)) = m.mv.duration {
+                let natural = profile.duration();
+                if d + 1e-9 < natural {
+                    let instruction = &self.mission.instructions[m.index];
+                    self.diagnostics
+                        .push(too_short(span, d, natural).called_from(&instruction.calls));
+                    continue;
+                }
+                if natural > 0.0 {
+                    **profile = profile.as_ref().clone().stretched(d / natural);
+                }
+                stretched[k] = true;
+            }
+        }
+        if !stretched.iter().any(|s| *s) {
+            return;
+        }
+        for k in (0..count).rev().chain(1..count) {
+            let meets_next = k + 1 < count && kinds[k + 1];
+            let meets_previous = k > 0 && kinds[k - 1];
+            if !kinds[k] || stretched[k] || !(meets_next || meets_previous) {
+                continue;
+            }
+            let entry = if meets_previous {
+                line_speed(parts, k - 1, true)
+            } else {
+                rest_cap(k, false)
+            };
+            let exit = if meets_next {
+                line_speed(parts, k + 1, false)
+            } else {
+                rest_cap(k, true)
+            };
+            self.replan_line(motions, parts, k, entry, exit);
+        }
+    }
+
+    /// Plans line part `k` again with these entry and exit caps.
+    fn replan_line(
+        &self,
+        motions: &[ChainMotion<'_>],
+        parts: &mut [Part],
+        k: usize,
+        entry: f64,
+        exit: f64,
+    ) {
+        if let Part::Line {
+            motion,
+            path: Some(path),
+            profile,
+        } = &mut parts[k]
+        {
+            let limits = line_limits(self.robot, motions[*motion].mv);
+            *profile = Some(Box::new(LineProfile::plan(
+                path.as_ref().clone(),
+                &limits,
+                entry,
+                exit,
+            )));
+        }
+    }
+
+    /// A run of joint moves: one synchronized S-curve, or one spline through every point.
+    fn joint_run(
+        &mut self,
+        motions: &[ChainMotion<'_>],
+        run: &[usize],
+        before: Option<Boundary>,
+        after: Option<Boundary>,
+    ) -> bool {
+        let limits = run
+            .iter()
+            .map(|&m| joint_limits(self.robot, motions[m].mv))
+            .fold(
+                [Limits {
+                    v: f64::INFINITY,
+                    a: f64::INFINITY,
+                    j: f64::INFINITY,
+                }; DOF],
+                |acc, l| {
+                    std::array::from_fn(|i| Limits {
+                        v: acc[i].v.min(l[i].v),
+                        a: acc[i].a.min(l[i].a),
+                        j: acc[i].j.min(l[i].j),
+                    })
+                },
+            );
+        let at_rest = before.is_none() && after.is_none();
+        if at_rest && run.len() == 1 && motions[run[0]].resolved.via.is_empty() {
+            return self.synchronized(&motions[run[0]], &limits);
+        }
+        // Points, and which motion each piece belongs to.
+        let mut points = vec![self.q];
+        let mut owner = Vec::new();
+        for &m in run {
+            let r = motions[m].resolved;
+            for p in r.via.iter().chain(std::iter::once(&r.end)) {
+                points.push(*p);
+                owner.push(m);
+            }
+        }
+        let guesses: Vec<f64> = points
+            .windows(2)
+            .map(|w| spline::guess_duration(&w[0], &w[1], &limits))
+            .collect();
+        let start = before.unwrap_or_else(Boundary::rest);
+        let end = after.unwrap_or_else(Boundary::rest);
+        let fixed: Vec<Option<(f64, crate::lang::source::Span)>> =
+            owner.iter().map(|&m| motions[m].mv.duration).collect();
+        let durations_for = |scale: f64, fixed_scale: f64| -> Vec<f64> {
+            guesses
+                .iter()
+                .enumerate()
+                .map(|(k, g)| match fixed[k] {
+                    Some((d, _)) => {
+                        let total: f64 = (0..guesses.len())
+                            .filter(|&j| owner[j] == owner[k])
+                            .map(|j| guesses[j])
+                            .sum();
+                        d * fixed_scale * g / total.max(1e-12)
+                    }
+                    None => g * scale,
+                })
+                .collect()
+        };
+        let fits = |scale: f64, fixed_scale: f64| {
+            Spline::through(&points, &durations_for(scale, fixed_scale), &start, &end)
+                .peak_ratio(&limits, 64)
+                <= spline::LIMIT_USE
+        };
+        let Some(scale) = smallest(|s| fits(s, 1.0)) else {
+            let first_fixed = owner.iter().position(|&m| motions[m].mv.duration.is_some());
+            let motion = &motions[first_fixed.map_or(run[0], |k| owner[k])];
+            let d = untimeable(motion.mv, &fits);
+            self.report(&self.mission.instructions[motion.index], d);
+            return false;
+        };
+        let durations = durations_for(scale, 1.0);
+        let spline = Arc::new(Spline::through(&points, &durations, &start, &end));
+        let mut offset = 0.0;
+        let mut piece = 0;
+        for &m in run {
+            let motion = &motions[m];
+            let pieces = motion.resolved.via.len() + 1;
+            let duration: f64 = durations[piece..piece + pieces].iter().sum();
+            self.push(
+                motion.index,
+                SegmentKind::MoveJ,
+                duration,
+                Motion::Spline {
+                    spline: Arc::clone(&spline),
+                    offset,
+                },
+            );
+            offset += duration;
+            piece += pieces;
+            self.q = motion.resolved.end;
+            self.after(motion);
+        }
+        true
+    }
+
+    /// A rest-to-rest joint move: one normalized S-curve for all joints.
+    fn synchronized(&mut self, m: &ChainMotion<'_>, limits: &[Limits; DOF]) -> bool {
+        let from = m.resolved.start;
+        let delta = m.resolved.end - from;
+        let mut normalized = Limits {
+            v: f64::INFINITY,
+            a: f64::INFINITY,
+            j: f64::INFINITY,
+        };
+        for (i, l) in limits.iter().enumerate() {
+            let d = delta[i].abs();
+            if d > 0.0 {
+                normalized.v = normalized.v.min(l.v / d);
+                normalized.a = normalized.a.min(l.a / d);
+                normalized.j = normalized.j.min(l.j / d);
+            }
+        }
+        let mut profile = if normalized.v.is_finite() {
+            SCurve::rest_to_rest(1.0, &normalized)
+        } else {
+            SCurve::still()
+        };
+        if let Some((d, span)) = m.mv.duration {
+            let natural = profile.duration();
+            if d + 1e-9 < natural {
+                let instruction = &self.mission.instructions[m.index];
+                self.report(instruction, too_short(span, d, natural));
+                return false;
+            }
+            if natural > 0.0 {
+                profile = profile.stretched(d / natural);
+            }
+        }
+        self.push(
+            m.index,
+            SegmentKind::MoveJ,
+            profile.duration(),
+            Motion::Synchronized {
+                from,
+                delta,
+                profile: Box::new(profile),
+            },
+        );
+        self.q = m.resolved.end;
+        self.after(m);
+        true
+    }
+}
+
+/// The tool speed where line part `k` ends (`exit`) or starts; unbounded for a joint part.
+fn line_speed(parts: &[Part], k: usize, exit: bool) -> f64 {
+    match &parts[k] {
+        Part::Line {
+            profile: Some(p), ..
+        } => {
+            if exit {
+                p.exit_speed()
+            } else {
+                p.entry_speed()
+            }
+        }
+        _ => f64::INFINITY,
+    }
+}
+
+/// The joint velocity and acceleration where a line part starts (`at_end` false) or ends.
+fn line_end(part: &Part, at_end: bool) -> Option<Boundary> {
+    let Part::Line {
+        profile: Some(profile),
+        ..
+    } = part
+    else {
+        return None;
+    };
+    let path = profile.path();
+    let speed = if at_end {
+        profile.exit_speed()
+    } else {
+        profile.entry_speed()
+    };
+    let (dq, ddq) = path.rates_at_end(at_end);
+    let ud = if path.length() > 0.0 {
+        speed / path.length()
+    } else {
+        0.0
+    };
+    Some(Boundary {
+        velocity: dq * ud,
+        acceleration: ddq * (ud * ud),
+    })
+}
+
+/// Why a joint run cannot be timed: a fixed duration too short (with the least that fits), or
+/// a boundary velocity beyond the limits. `fits(free scale, fixed scale)`.
+fn untimeable(mv: &Move, fits: &dyn Fn(f64, f64) -> bool) -> Diagnostic {
+    match mv.duration {
+        Some((asked, span)) => {
+            // The least stretch of the fixed durations for which some timing of the free
+            // motions fits.
+            let need = smallest(|f| smallest(|s| fits(s, f)).is_some()).unwrap_or(f64::INFINITY);
+            too_short(span, asked, asked * need)
+        }
+        None => Diagnostic::error(
+            Code::Limit,
+            mv.target.span,
+            "this joint move cannot be timed within the joint limits",
+        )
+        .label("no duration keeps every joint within its limits")
+        .help("the velocity it must start or end with is beyond a joint's limit; slow the line next to it"),
+    }
+}
+
+/// The smallest positive factor for which `fits` holds, searching up from 1 and down, or
+/// `None` if even a million does not fit.
+fn smallest(fits: impl Fn(f64) -> bool) -> Option<f64> {
+    let (mut low, mut high);
+    if fits(1.0) {
+        high = 1.0;
+        low = 0.7;
+        while fits(low) {
+            high = low;
+            low *= 0.7;
+            if low < 1e-6 {
+                return Some(high);
+            }
+        }
+    } else {
+        low = 1.0;
+        high = 1.5;
+        while !fits(high) {
+            low = high;
+            high *= 1.5;
+            if high > 1e6 {
+                return None;
+            }
+        }
+    }
+    for _ in 0..40 {
+        let mid = 0.5 * (low + high);
+        if fits(mid) {
+            high = mid;
+        } else {
+            low = mid;
+        }
+    }
+    Some(high)
+}
+
+/// `in D` shorter than the motion can be.
+fn too_short(span: crate::lang::source::Span, asked: f64, shortest: f64) -> Diagnostic {
+    Diagnostic::error(
+        Code::Duration,
+        span,
+        format!("this motion cannot be done in {} s", short(asked)),
+    )
+    .label("too short within the limits")
+    .help(format!(
+        "the shortest feasible duration is {:.3} s; write `in {}s` or more, or leave `in` out",
+        shortest,
+        short((shortest * 1000.0).ceil() / 1000.0)
+    ))
+}
+
+/// The diagnostic for a line that cannot be drawn.
+fn line_error(e: &LineError, span: crate::lang::source::Span, branch: &str) -> Diagnostic {
+    match e {
+        LineError::Unreachable { at_mm, error } => {
+            let (code, what) = match error {
+                IkError::JointLimit { joint, .. } => (Code::Limit, format!("takes joint {joint} past its limit")),
+                IkError::BranchUnavailable { .. } => (Code::Branch, format!("would have to leave branch {branch}")),
+                _ => (Code::Reach, "leaves the arm's reach".to_string()),
+            };
+            let help = match error {
+                IkError::JointLimit { .. } | IkError::BranchUnavailable { miss: crate::robot::BranchMiss::JointLimit { .. }, .. } => {
+                    format!("there, {error}")
+                }
+                _ => format!("there: {error}"),
+            };
+            Diagnostic::error(code, span, format!("the line {what} {} mm from its start", short(*at_mm)))
+                .label(format!("{} mm along this line", short(*at_mm)))
+                .help(format!("{help}; move the target, or reach it with `moveJ`"))
+        }
+        LineError::Singular { at_mm, which } => Diagnostic::error(
+            Code::Singularity,
+            span,
+            format!("the line passes through the {which} singularity {} mm from its start", short(*at_mm)),
+        )
+        .label(format!("{} mm along this line", short(*at_mm)))
+        .help(format!(
+            "joint speeds grow without bound at a singularity; move the line away from it ({}), or use `moveJ`",
+            match *which {
+                "wrist" => "joint 5 at ±90 deg",
+                "elbow" => "the elbow stretched straight",
+                _ => "the wrist centre over the base axis",
+            }
+        )),
+        LineError::Jump { at_mm, joint } => Diagnostic::error(
+            Code::Branch,
+            span,
+            format!("joint {joint} would jump {} mm along the line", short(*at_mm)),
+        )
+        .label("the configuration is not continuous here")
+        .help("the line crosses a change of configuration; reach the target with `moveJ`"),
+    }
+}
