@@ -148,3 +148,52 @@ fn from_sets_the_start_state() {
         "{err}"
     );
 }
+
+#[test]
+fn a_byte_order_mark_is_not_part_of_the_script() {
+    let out = arm(&["check", "tests/fixtures/with_bom.arm", "--format", "json"]);
+    assert_eq!(code(&out), 0, "{}", String::from_utf8_lossy(&out.stdout));
+    assert_eq!(json(&out)["motions"], 1);
+}
+
+#[test]
+fn unreadable_files_are_errors_in_json_and_never_ok_in_text() {
+    let out = arm(&[
+        "check",
+        "scripts/square.arm",
+        "no/such.arm",
+        "--format",
+        "json",
+    ]);
+    assert_eq!(code(&out), 2);
+    let v = json(&out);
+    assert_eq!(v["ok"], false);
+    let io: Vec<&serde_json::Value> = v["diagnostics"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|d| d["code"] == "arm::io")
+        .collect();
+    assert_eq!(io.len(), 1);
+    assert_eq!(io[0]["file"], "no/such.arm");
+    let out = arm(&["check", "scripts/square.arm", "no/such.arm"]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(!text.contains(": ok"), "{text}");
+    assert!(text.contains("1 file could not be read"), "{text}");
+    let out = arm(&["check", "tests"]);
+    assert_eq!(code(&out), 2);
+    assert!(out.stdout.is_empty(), "no summary for nothing read");
+    assert!(String::from_utf8_lossy(&out.stderr).contains("cannot read tests: it is a directory"));
+}
+
+#[test]
+fn repeated_findings_are_capped_and_counted() {
+    let out = arm(&["check", "tests/fixtures/many_findings.arm"]);
+    assert_eq!(code(&out), 1);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(text.matches("arm::range").count(), 3, "{text}");
+    assert!(
+        text.contains("(997 more findings at places already reported are not shown)"),
+        "{text}"
+    );
+}

@@ -51,8 +51,10 @@ fn markers(loaded: &Loaded) -> BTreeSet<(String, usize, String)> {
             .sources
             .file(armscript::lang::source::FileId(i as u32));
         for (n, line) in file.text.lines().enumerate() {
-            if let Some((_, code)) = line.split_once("# <- ") {
-                out.insert((file.name(), n + 1, code.trim().to_string()));
+            if let Some((_, codes)) = line.split_once("# <- ") {
+                for code in codes.split_whitespace() {
+                    out.insert((file.name(), n + 1, code.to_string()));
+                }
             }
         }
     }

@@ -36,7 +36,8 @@ pub(super) fn resolve(
                 match resolve_move(&tooled, mv, &q, instruction) {
                     Ok(resolved) => {
                         q = resolved.end;
-                        world.carry(&tooled.fk(&q));
+                        // The cup is the flange's suction tip, whatever the `tool` setting.
+                        world.carry(&robot.flange(&q));
                         Some(Step::Move(resolved))
                     }
                     Err(d) => {
@@ -46,15 +47,19 @@ pub(super) fn resolve(
                 }
             }
             InstructionKind::Suction(on) => {
-                let tool = tooled.fk(&q);
+                let tool = robot.flange(&q);
                 if *on {
                     if let Capture::Nothing(miss) = world.suction_on(&tool, robot.suction()) {
-                        diagnostics.push(nothing_to_take(
-                            robot,
-                            &world,
-                            miss.as_ref(),
-                            instruction,
-                        ));
+                        let mut d = nothing_to_take(robot, &world, miss.as_ref(), instruction);
+                        if *tooled.tool() != nalgebra::Isometry3::identity() {
+                            if let Some(help) = d.help.as_mut() {
+                                help.push_str(
+                                    " (a `tool` setting is in effect: targets place the tool \
+                                     point, and the cup sits behind it)",
+                                );
+                            }
+                        }
+                        diagnostics.push(d);
                     }
                 } else if let Some((block, fall)) = world.suction_off(&tool) {
                     if fall > DROP_WARNING_MM {
@@ -152,6 +157,20 @@ fn resolve_move(
             let conf = mv.conf.map(|(b, _)| b);
             let end = joint_target(robot, &mv.target, conf, &at, "target")
                 .map_err(|d| d.called_from(calls))?;
+            if let (Some((wanted, span)), Target::Joints(q)) = (mv.conf, mv.target.target) {
+                let (branch, singular) = robot.branch_of(&q);
+                if !wanted.compatible(Singularities::default(), branch, singular) {
+                    return Err(Diagnostic::error(
+                        Code::Branch,
+                        span,
+                        format!("these joints are on branch {branch}, not {wanted}"),
+                    )
+                    .label("contradicts the joints target")
+                    .with_secondary(mv.target.span, format!("on {branch}"))
+                    .help("a joints target has its own branch: remove `conf`, or give a pose")
+                    .called_from(calls));
+                }
+            }
             Ok(ResolvedMove {
                 start: *from,
                 via,
@@ -294,13 +313,33 @@ fn limits_of(robot: &Robot, q: &Joints, point: &Waypoint, what: &str) -> Result<
 fn ik_diagnostic(e: &IkError, point: &Waypoint, pose: &Pose, what: &str) -> Diagnostic {
     let shown = crate::lang::value::Value::Pose(*pose).to_string();
     match e {
-        IkError::OutOfReach { .. } | IkError::NotFinite => Diagnostic::error(
+        IkError::OutOfReach { failure, by_mm } => Diagnostic::error(
             Code::Reach,
             point.span,
             format!("the arm cannot reach this {what}"),
         )
         .label(e.to_string())
-        .help(format!("{shown} is out of the arm's reach; bring it closer to the base or change its orientation")),
+        .help(match failure {
+            crate::robot::ReachFailure::TooFar => format!(
+                "{shown} is {by_mm:.1} mm out of reach; bring it closer to the shoulder, or \
+                 change its orientation"
+            ),
+            crate::robot::ReachFailure::TooClose => format!(
+                "{shown} is {by_mm:.1} mm too close to the shoulder; move it away, or change \
+                 its orientation"
+            ),
+            _ => format!(
+                "{shown} puts the wrist centre {by_mm:.1} mm too close to joint 1's axis; move \
+                 it sideways, or change its orientation"
+            ),
+        }),
+        IkError::NotFinite => Diagnostic::error(
+            Code::Reach,
+            point.span,
+            format!("this {what} is not a finite pose"),
+        )
+        .label("not a number somewhere in it")
+        .help("check the arithmetic that computes it"),
         IkError::JointLimit {
             joint,
             needed,

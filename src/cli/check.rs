@@ -1,5 +1,6 @@
 //! `arm check FILE...`: elaborate and check task scripts, print diagnostics and a summary.
 
+use std::fmt::Write as _;
 use std::io::IsTerminal;
 use std::path::PathBuf;
 
@@ -43,6 +44,8 @@ struct FileResult {
     sources: SourceMap,
     diagnostics: Vec<Diagnostic>,
     motions: usize,
+    /// Findings left out because their place already had enough.
+    suppressed: usize,
 }
 
 pub(crate) fn run(args: &CheckArgs) -> Result<(), Failure> {
@@ -52,83 +55,136 @@ pub(crate) fn run(args: &CheckArgs) -> Result<(), Failure> {
         Some(text) => start_state(text, &robot)?,
     };
     let mut results = Vec::new();
-    let mut unreadable = false;
+    let mut unreadable: Vec<(String, String)> = Vec::new();
     for path in &args.files {
-        match crate::lang::load(path, &super::FsLoader, &robot) {
-            Ok(loaded) => {
-                let checked = check(&loaded.mission, &robot, &start);
-                let mut all = loaded.diagnostics;
-                all.extend(checked.diagnostics);
-                let diagnostics = all.sorted().into_iter().cloned().collect();
-                results.push(FileResult {
-                    sources: loaded.sources,
-                    diagnostics,
-                    motions: loaded.mission.motion_count(),
-                });
-            }
+        match check_file(path, &robot, &start) {
+            Ok(result) => results.push(result),
             Err(e) => {
-                eprintln!("error: cannot read {}: {e}", path.display());
-                unreadable = true;
+                let why = super::io_reason(&e);
+                eprintln!("error: cannot read {}: {why}", path.display());
+                unreadable.push((path.display().to_string(), why));
             }
         }
     }
-    let errors: usize = results
-        .iter()
-        .map(|r| r.diagnostics.iter().filter(|d| d.is_error()).count())
-        .sum();
-    let warnings: usize = results
-        .iter()
-        .map(|r| r.diagnostics.iter().filter(|d| !d.is_error()).count())
-        .sum();
-    let motions: usize = results.iter().map(|r| r.motions).sum();
+    let errors: usize = results.iter().map(FileResult::errors).sum();
     match args.format {
-        Format::Json => {
-            let list: Vec<serde_json::Value> = results
-                .iter()
-                .flat_map(|r| {
-                    r.diagnostics
-                        .iter()
-                        .map(|d| serde_json::to_value(to_json(d, &r.sources)).unwrap_or_default())
-                })
-                .collect();
-            print_json(&json!({
-                "ok": errors == 0 && !unreadable,
-                "motions": motions,
-                "errors": errors,
-                "warnings": warnings,
-                "diagnostics": list,
-            }))?;
-        }
-        Format::Text => {
-            let style = if std::io::stdout().is_terminal() && std::env::var_os("NO_COLOR").is_none()
-            {
-                Style::Colour
-            } else {
-                Style::Plain
-            };
-            let mut text = String::new();
-            for r in &results {
-                let refs: Vec<&Diagnostic> = r.diagnostics.iter().collect();
-                text.push_str(&render(&refs, &r.sources, style, 100));
-            }
-            text.push_str(&summary(
-                &args.files,
-                results.len(),
-                motions,
-                errors,
-                warnings,
-            ));
-            text.push('\n');
-            print(&text)?;
-        }
+        Format::Json => print_json(&json_report(&results, &unreadable))?,
+        Format::Text => print(&text_report(&args.files, &results, &unreadable))?,
     }
-    if unreadable {
+    if !unreadable.is_empty() {
         Err(Failure::Usage)
     } else if errors > 0 {
         Err(Failure::Negative)
     } else {
         Ok(())
     }
+}
+
+/// Elaborates and checks one script.
+fn check_file(
+    path: &std::path::Path,
+    robot: &Robot,
+    start: &Joints,
+) -> std::io::Result<FileResult> {
+    let loaded = crate::lang::load(path, &super::FsLoader, robot)?;
+    let checked = check(&loaded.mission, robot, start);
+    let mut all = loaded.diagnostics;
+    all.extend(checked.diagnostics);
+    let suppressed = all.suppressed();
+    let diagnostics = all.sorted().into_iter().cloned().collect();
+    Ok(FileResult {
+        sources: loaded.sources,
+        diagnostics,
+        motions: loaded.mission.motion_count(),
+        suppressed,
+    })
+}
+
+impl FileResult {
+    fn errors(&self) -> usize {
+        self.diagnostics.iter().filter(|d| d.is_error()).count()
+    }
+
+    fn warnings(&self) -> usize {
+        self.diagnostics.len() - self.errors()
+    }
+}
+
+/// The `--format json` object.
+fn json_report(results: &[FileResult], unreadable: &[(String, String)]) -> serde_json::Value {
+    let mut list: Vec<serde_json::Value> = results
+        .iter()
+        .flat_map(|r| {
+            r.diagnostics
+                .iter()
+                .map(|d| serde_json::to_value(to_json(d, &r.sources)).unwrap_or_default())
+        })
+        .collect();
+    for (file, why) in unreadable {
+        list.push(json!({
+            "severity": "error",
+            "code": "arm::io",
+            "message": format!("cannot read {file}: {why}"),
+            "file": file,
+            "line": 1,
+            "column": 1,
+            "help": "check the path and that the file can be read",
+            "calls": [],
+        }));
+    }
+    let errors: usize = results.iter().map(FileResult::errors).sum();
+    json!({
+        "ok": errors == 0 && unreadable.is_empty(),
+        "motions": results.iter().map(|r| r.motions).sum::<usize>(),
+        "errors": errors + unreadable.len(),
+        "warnings": results.iter().map(FileResult::warnings).sum::<usize>(),
+        "diagnostics": list,
+    })
+}
+
+/// The drawn diagnostics and the summary line.
+fn text_report(
+    files: &[PathBuf],
+    results: &[FileResult],
+    unreadable: &[(String, String)],
+) -> String {
+    let style = if std::io::stdout().is_terminal() && std::env::var_os("NO_COLOR").is_none() {
+        Style::Colour
+    } else {
+        Style::Plain
+    };
+    let mut text = String::new();
+    for r in results {
+        let refs: Vec<&Diagnostic> = r.diagnostics.iter().collect();
+        text.push_str(&render(&refs, &r.sources, style, 100));
+    }
+    let suppressed: usize = results.iter().map(|r| r.suppressed).sum();
+    if suppressed > 0 {
+        let _ = writeln!(
+            text,
+            "({suppressed} more findings at places already reported are not shown)"
+        );
+    }
+    if !results.is_empty() {
+        let errors = results.iter().map(FileResult::errors).sum();
+        let warnings = results.iter().map(FileResult::warnings).sum();
+        let motions = results.iter().map(|r| r.motions).sum();
+        let _ = write!(
+            text,
+            "{}",
+            summary(files, results.len(), motions, errors, warnings)
+        );
+        if !unreadable.is_empty() {
+            let n = unreadable.len();
+            let _ = write!(
+                text,
+                "; {n} file{} could not be read",
+                if n == 1 { "" } else { "s" }
+            );
+        }
+        text.push('\n');
+    }
+    text
 }
 
 /// `scripts/lab5_stack.arm: ok, 22 motions, 1 warning`.
@@ -144,8 +200,10 @@ fn summary(
         [one] => one.display().to_string(),
         _ => plural(checked, "file"),
     };
-    let verdict = if errors == 0 {
+    let verdict = if errors == 0 && checked == files.len() {
         "ok".to_string()
+    } else if errors == 0 {
+        "no errors".to_string()
     } else {
         plural(errors, "error")
     };

@@ -47,6 +47,10 @@ impl crate::lang::Loader for FsLoader {
     fn load(&self, path: &std::path::Path) -> std::io::Result<String> {
         std::fs::read_to_string(path)
     }
+
+    fn identity(&self, path: &std::path::Path) -> std::path::PathBuf {
+        std::fs::canonicalize(path).unwrap_or_else(|_| crate::lang::elaborate::normalize(path))
+    }
 }
 
 /// Runs the command line and returns the process exit code.
@@ -73,6 +77,17 @@ pub fn run() -> ExitCode {
             eprintln!("error: cannot write the output: {e}");
             ExitCode::from(2)
         }
+    }
+}
+
+/// An I/O error in words, without the OS error number.
+fn io_reason(e: &std::io::Error) -> String {
+    match e.kind() {
+        std::io::ErrorKind::NotFound => "no such file".to_string(),
+        std::io::ErrorKind::PermissionDenied => "permission denied".to_string(),
+        std::io::ErrorKind::IsADirectory => "it is a directory".to_string(),
+        std::io::ErrorKind::InvalidData => "it is not UTF-8 text".to_string(),
+        _ => e.to_string(),
     }
 }
 

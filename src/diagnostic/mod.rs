@@ -72,6 +72,8 @@ pub enum Code {
     Collision,
     /// A name bound and never used.
     Unused,
+    /// A name that hides a built-in function or a parameter.
+    Shadow,
     /// A file that cannot be read.
     Io,
     /// The mission is larger than the tool will expand.
@@ -102,6 +104,7 @@ impl Code {
             Code::Duration => "arm::duration",
             Code::Collision => "arm::collision",
             Code::Unused => "arm::unused",
+            Code::Shadow => "arm::shadow",
             Code::Io => "arm::io",
             Code::TooLarge => "arm::too-large",
         }
@@ -203,20 +206,22 @@ impl Diagnostic {
     pub fn is_error(&self) -> bool {
         self.severity == Severity::Error
     }
-
-    /// Whether two diagnostics say the same thing about the same place (for de-duplication
-    /// when one procedure body is expanded several times).
-    pub fn same_finding(&self, other: &Diagnostic) -> bool {
-        self.code == other.code
-            && self.message == other.message
-            && self.primary.span.same_place(&other.primary.span)
-    }
 }
 
-/// Diagnostics gathered by one run, de-duplicated.
+/// At most this many findings are kept for one place (code and span): a statement in a loop
+/// would otherwise report once per iteration.
+pub const MAX_PER_PLACE: usize = 3;
+
+/// Where a finding is: its code and primary span.
+type Place = (Code, u32, u32, u32);
+
+/// Diagnostics gathered by one run: de-duplicated, and capped per place.
 #[derive(Clone, Debug, Default)]
 pub struct Diagnostics {
     items: Vec<Diagnostic>,
+    seen: std::collections::HashSet<(Place, String)>,
+    per_place: std::collections::HashMap<Place, usize>,
+    suppressed: usize,
 }
 
 impl Diagnostics {
@@ -225,15 +230,38 @@ impl Diagnostics {
         Diagnostics::default()
     }
 
-    /// Adds a finding unless the same one is already there.
+    /// Adds a finding unless the same one is already there, or its place already has
+    /// [`MAX_PER_PLACE`] (then it is only counted, see [`Diagnostics::suppressed`]).
     pub fn push(&mut self, d: Diagnostic) {
-        if !self.items.iter().any(|e| e.same_finding(&d)) {
-            self.items.push(d);
+        let span = d.primary.span;
+        let place = (d.code, span.file.0, span.start, span.end);
+        if !self.seen.insert((place, d.message.clone())) {
+            return;
+        }
+        let count = self.per_place.entry(place).or_insert(0);
+        *count += 1;
+        if *count > MAX_PER_PLACE {
+            self.suppressed += 1;
+            return;
+        }
+        self.items.push(d);
+    }
+
+    /// How many findings were left out because their place already had enough.
+    pub fn suppressed(&self) -> usize {
+        self.suppressed
+    }
+
+    /// Adds every finding of `other` (and its count of left-out findings).
+    pub fn extend(&mut self, other: Diagnostics) {
+        self.suppressed += other.suppressed;
+        for d in other.items {
+            self.push(d);
         }
     }
 
-    /// Adds every finding of `other`.
-    pub fn extend(&mut self, other: impl IntoIterator<Item = Diagnostic>) {
+    /// Adds findings from a list.
+    pub fn extend_from(&mut self, other: impl IntoIterator<Item = Diagnostic>) {
         for d in other {
             self.push(d);
         }

@@ -4,7 +4,8 @@ use std::fmt;
 use std::sync::Arc;
 
 use miette::{
-    GraphicalReportHandler, GraphicalTheme, LabeledSpan, NamedSource, SourceCode, SourceSpan,
+    GraphicalReportHandler, GraphicalTheme, LabeledSpan, MietteError, MietteSpanContents,
+    NamedSource, SourceCode, SourceSpan, SpanContents,
 };
 use serde::Serialize;
 
@@ -75,6 +76,8 @@ pub struct JsonDiagnostic {
     pub column: usize,
     /// How to fix it (empty when there is no advice).
     pub help: String,
+    /// The procedure calls it was reached through, outermost first, as `file:line:column`.
+    pub calls: Vec<String>,
 }
 
 /// The JSON record of a diagnostic.
@@ -88,6 +91,42 @@ pub fn to_json(d: &Diagnostic, sources: &SourceMap) -> JsonDiagnostic {
         line: at.line,
         column: at.column,
         help: d.help.clone().unwrap_or_default(),
+        calls: d
+            .call_sites
+            .iter()
+            .map(|s| sources.location(*s).to_string())
+            .collect(),
+    }
+}
+
+/// A file's text for miette, reporting columns in characters (miette counts bytes), so the
+/// `file:line:column` it prints agrees with the JSON and with editors on non-ASCII lines.
+#[derive(Debug)]
+struct CharColumns(Arc<str>);
+
+impl SourceCode for CharColumns {
+    fn read_span<'a>(
+        &'a self,
+        span: &SourceSpan,
+        context_lines_before: usize,
+        context_lines_after: usize,
+    ) -> Result<Box<dyn SpanContents<'a> + 'a>, MietteError> {
+        let inner = (*self.0).read_span(span, context_lines_before, context_lines_after)?;
+        let start = inner.span().offset();
+        let column = self.0.get(..start).map_or_else(
+            || inner.column(),
+            |before| {
+                let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+                before[line_start..].chars().count()
+            },
+        );
+        Ok(Box::new(MietteSpanContents::new(
+            inner.data(),
+            *inner.span(),
+            inner.line(),
+            column,
+            inner.line_count(),
+        )))
     }
 }
 
@@ -98,7 +137,7 @@ struct Report {
     code: &'static str,
     message: String,
     help: Option<String>,
-    source: NamedSource<Arc<str>>,
+    source: NamedSource<CharColumns>,
     labels: Vec<LabeledSpan>,
     related: Vec<Note>,
 }
@@ -133,7 +172,7 @@ impl Report {
             code: d.code.as_str(),
             message: d.message.clone(),
             help: d.help.clone(),
-            source: NamedSource::new(f.name(), Arc::clone(&f.text)),
+            source: NamedSource::new(f.name(), CharColumns(Arc::clone(&f.text))),
             labels,
             related,
         }
@@ -204,7 +243,7 @@ impl miette::Diagnostic for Report {
 /// A span in another file shown beside the main report.
 struct Note {
     text: String,
-    source: NamedSource<Arc<str>>,
+    source: NamedSource<CharColumns>,
     span: SourceSpan,
 }
 
@@ -213,7 +252,7 @@ impl Note {
         let f = sources.file(span.file);
         Note {
             text: text.to_string(),
-            source: NamedSource::new(f.name(), Arc::clone(&f.text)),
+            source: NamedSource::new(f.name(), CharColumns(Arc::clone(&f.text))),
             span: SourceSpan::new((span.start as usize).into(), span.len()),
         }
     }

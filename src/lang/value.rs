@@ -27,6 +27,9 @@ pub enum Value {
     Block(BlockId),
     /// A text.
     Text(String),
+    /// A procedure parameter while the body is checked without a call: anything computed from
+    /// it is unknown, and nothing about it is reported.
+    Unknown,
 }
 
 impl Value {
@@ -40,6 +43,7 @@ impl Value {
             Value::Joints(_) => "joints".to_string(),
             Value::Block(_) => "a block".to_string(),
             Value::Text(_) => "a text".to_string(),
+            Value::Unknown => "a parameter's value".to_string(),
         }
     }
 
@@ -84,12 +88,17 @@ impl fmt::Display for Value {
             }
             Value::Block(b) => write!(f, "block #{}", b.0),
             Value::Text(t) => write!(f, "{t:?}"),
+            Value::Unknown => f.write_str("(known when called)"),
         }
     }
 }
 
-/// A number with at most 3 decimals, no trailing zeros.
+/// A number with at most 3 decimals, no trailing zeros; very large or small magnitudes in
+/// exponent form (`1e300`).
 pub fn short(v: f64) -> String {
+    if v != 0.0 && !(1e-3..1e9).contains(&v.abs()) {
+        return format!("{v:e}");
+    }
     let text = format!("{v:.3}");
     let text = text.trim_end_matches('0').trim_end_matches('.');
     if text == "-0" {

@@ -68,6 +68,9 @@ impl Elaborator<'_> {
         for a in &call.args {
             args.push((self.eval(a, ctx)?, a.span));
         }
+        if args.iter().any(|(v, _)| *v == Value::Unknown) {
+            return Ok(Value::Unknown);
+        }
         let (l, a) = (Dim::LENGTH, Dim::ANGLE);
         match name {
             "p" => {

@@ -40,6 +40,7 @@ impl Elaborator<'_> {
             ExprKind::Neg(inner) => {
                 let v = self.eval(inner, ctx)?;
                 match v {
+                    Value::Unknown => Ok(Value::Unknown),
                     Value::Number(x) => Ok(Value::Number(-x)),
                     Value::Quantity(x, d) => Ok(Value::Quantity(-x, d)),
                     Value::Ratio(x) => Ok(Value::Ratio(-x)),
@@ -72,6 +73,9 @@ impl Elaborator<'_> {
         ctx: &Ctx,
     ) -> Result<Value, Reported> {
         use Value::{Number, Quantity, Ratio};
+        if x == Value::Unknown || y == Value::Unknown {
+            return Ok(Value::Unknown);
+        }
         let result = match (op, &x, &y) {
             (BinOp::Add | BinOp::Sub, Number(a), Number(b)) => Some(Number(add(op, *a, *b))),
             (BinOp::Add | BinOp::Sub, Ratio(a), Ratio(b)) => Some(Ratio(add(op, *a, *b))),
@@ -105,6 +109,17 @@ impl Elaborator<'_> {
             _ => None,
         };
         if let Some(v) = result {
+            let finite = match v {
+                Number(x) | Quantity(x, _) | Ratio(x) => x.is_finite(),
+                _ => true,
+            };
+            if !finite {
+                let d = Diagnostic::error(Code::Range, ys, "this calculation overflows")
+                    .with_secondary(xs, "this side")
+                    .label("the result is too large to be a number")
+                    .help("numbers must stay below about 1.8e308; check the values");
+                return Err(self.report_in(ctx, d));
+            }
             return Ok(v);
         }
         // Two kinds the operator does not combine.
@@ -162,7 +177,17 @@ impl Elaborator<'_> {
                 )
                 .label("no unit");
                 if let Some(u) = dim.example_unit() {
-                    d = d.help(format!("write `{}{u}`", short(n)));
+                    // A literal gets its unit written on; a computed number is multiplied by one.
+                    let literal = self.sources.snippet(span).trim().parse::<f64>().is_ok();
+                    d = d.help(if literal {
+                        format!("write `{}{u}`", short(n))
+                    } else {
+                        format!(
+                            "this is a plain number; give it a unit where it is bound, or \
+                             multiply: `({}) * 1{u}`",
+                            self.sources.snippet(span).trim()
+                        )
+                    });
                 }
                 Err(self.report_in(ctx, d))
             }
@@ -194,6 +219,10 @@ impl Elaborator<'_> {
         wanted: &str,
         ctx: &Ctx,
     ) -> Reported {
+        if *v == Value::Unknown {
+            // Known only in a call: nothing to say yet.
+            return Reported;
+        }
         let numeric = matches!(v, Value::Quantity(..) | Value::Number(_) | Value::Ratio(_));
         let code = if numeric && !wanted.contains("pose") && !wanted.contains("joints") {
             Code::Unit

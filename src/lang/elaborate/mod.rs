@@ -19,7 +19,7 @@ use std::rc::Rc;
 
 use nalgebra::Isometry3;
 
-use scope::{BindingInfo, Env, Frame};
+use scope::{Env, Frame};
 
 use super::ast::{Body, Ident};
 use super::mission::{Limits, Mission};
@@ -31,11 +31,20 @@ use crate::robot::Robot;
 /// Largest mission elaboration will expand (instructions), against runaway loops.
 pub const MAX_INSTRUCTIONS: usize = 1_000_000;
 
+/// Most statements elaboration will run (loops that emit nothing count too).
+pub const MAX_WORK: usize = 5_000_000;
+
 /// Reads the files a script imports. The CLI reads the file system; tests use
 /// [`MemoryLoader`].
 pub trait Loader {
     /// The text of the file at `path`.
     fn load(&self, path: &Path) -> std::io::Result<String>;
+
+    /// What identifies the file at `path`, so that one file reached through two spellings
+    /// (relative and absolute, say) is loaded once. By default the lexically normalized path.
+    fn identity(&self, path: &Path) -> PathBuf {
+        normalize(path)
+    }
 }
 
 /// Files held in memory, for tests and the REPL.
@@ -91,9 +100,11 @@ pub fn load(path: &Path, loader: &dyn Loader, robot: &Robot) -> Result<Loaded, s
 pub fn load_source(path: &Path, text: &str, loader: &dyn Loader, robot: &Robot) -> Loaded {
     let mut e = Elaborator::new(robot, loader);
     let root = e.add_file(normalize(path), text);
+    e.identities.insert(loader.identity(path), root);
     e.loading.push(root);
     e.elaborate_file(root, Mode::Run);
     e.loading.pop();
+    e.check_uncalled();
     Loaded {
         sources: e.sources,
         root: Some(root),
@@ -119,6 +130,7 @@ pub fn evaluate(text: &str, robot: &Robot) -> Result<super::value::Value, String
         calls: Vec::new(),
         active: Vec::new(),
         mode: Mode::Run,
+        dry: false,
     };
     e.eval(&expr, &ctx).map_err(|_| {
         e.diagnostics
@@ -142,6 +154,8 @@ struct ProcDef {
     params: Vec<Ident>,
     body: Body,
     file: FileId,
+    /// Whether a call has expanded it (otherwise it is checked dry at the end).
+    expanded: std::cell::Cell<bool>,
 }
 
 /// Settings in effect: they apply to the statements after them, within their body.
@@ -177,6 +191,9 @@ struct Ctx {
     /// Procedures being expanded, outermost first.
     active: Vec<ProcId>,
     mode: Mode,
+    /// Checking a procedure no call expanded: parameters are unknown, nothing is emitted,
+    /// calls are not expanded.
+    dry: bool,
 }
 
 /// The elaborator's state for one run.
@@ -191,15 +208,21 @@ struct Elaborator<'a> {
     poisoned: Vec<HashSet<String>>,
     /// Per file: names bound at its top level anywhere in it, for "bound later" help.
     top_level_bindings: Vec<Vec<(String, Span)>>,
-    bindings: Vec<BindingInfo>,
     /// Names used before their `let`, per file: the later binding counts as used.
     early_uses: HashSet<(FileId, String)>,
     procs: Vec<Rc<ProcDef>>,
     /// Files being elaborated, importer first (for cycles).
     loading: Vec<FileId>,
+    /// Every file loaded, by its identity (see [`Loader::identity`]).
+    identities: HashMap<PathBuf, FileId>,
     mission: Mission,
     /// The mission hit [`MAX_INSTRUCTIONS`]; nothing more is expanded.
     too_large: bool,
+    /// The last motion emitted flies through its target (the `fly` keyword): until the next
+    /// motion, only suction and log may happen.
+    fly_pending: Option<Span>,
+    /// Statements elaborated so far, against [`MAX_WORK`].
+    work: usize,
 }
 
 impl<'a> Elaborator<'a> {
@@ -212,12 +235,14 @@ impl<'a> Elaborator<'a> {
             modules: Vec::new(),
             poisoned: Vec::new(),
             top_level_bindings: Vec::new(),
-            bindings: Vec::new(),
             early_uses: HashSet::new(),
             procs: Vec::new(),
             loading: Vec::new(),
+            identities: HashMap::new(),
             mission: Mission::default(),
             too_large: false,
+            fly_pending: None,
+            work: 0,
         }
     }
 
@@ -248,7 +273,7 @@ impl<'a> Elaborator<'a> {
     fn elaborate_file(&mut self, file: FileId, mode: Mode) {
         let text = std::sync::Arc::clone(&self.sources.file(file).text);
         let parsed = syntax::parse_file(file, &text);
-        self.diagnostics.extend(parsed.errors);
+        self.diagnostics.extend_from(parsed.errors);
         self.poisoned[file.0 as usize].extend(parsed.poisoned);
         self.top_level_bindings[file.0 as usize] = statements::top_level_names(&parsed.file);
         let mut ctx = Ctx {
@@ -257,6 +282,7 @@ impl<'a> Elaborator<'a> {
             calls: Vec::new(),
             active: Vec::new(),
             mode,
+            dry: false,
         };
         self.statements(&parsed.file.statements, &mut ctx);
         // The top-level names of a file that runs nothing are its exports: no warnings.
@@ -264,7 +290,7 @@ impl<'a> Elaborator<'a> {
             // Only the file's own names: imported ones are another file's exports.
             let own: Frame = self.modules[file.0 as usize]
                 .iter()
-                .filter(|(_, e)| self.bindings[e.id].span.file == file)
+                .filter(|(_, e)| e.info.span.file == file)
                 .map(|(k, e)| (k.clone(), e.clone()))
                 .collect();
             self.warn_unused(&own);
@@ -275,7 +301,8 @@ impl<'a> Elaborator<'a> {
     fn import(&mut self, path: &str, path_span: Span, ctx: &mut Ctx) {
         let importer = self.sources.file(ctx.env.file).path.clone();
         let resolved = normalize(&importer.parent().unwrap_or(Path::new("")).join(path));
-        let file = match self.sources.find(&resolved) {
+        let identity = self.loader.identity(&resolved);
+        let file = match self.identities.get(&identity).copied() {
             Some(file) if self.loading.contains(&file) => {
                 let chain: Vec<String> = self
                     .loading
@@ -297,6 +324,7 @@ impl<'a> Elaborator<'a> {
             None => match self.loader.load(&resolved) {
                 Ok(text) => {
                     let file = self.add_file(resolved.clone(), &text);
+                    self.identities.insert(identity, file);
                     self.loading.push(file);
                     self.elaborate_file(file, Mode::Declare);
                     self.loading.pop();
@@ -336,10 +364,10 @@ impl<'a> Elaborator<'a> {
         names.sort_by(|a, b| a.0.cmp(&b.0));
         for (name, entry) in names {
             if let Some(existing) = self.modules[target].get(&name) {
-                if existing.id == entry.id {
+                if std::rc::Rc::ptr_eq(&existing.info, &entry.info) {
                     continue;
                 }
-                let first = self.bindings[existing.id].span;
+                let first = existing.info.span;
                 let d = Diagnostic::error(
                     Code::Rebind,
                     path_span,
@@ -357,12 +385,48 @@ impl<'a> Elaborator<'a> {
 
     /// A `{ ... }` body: a new scope, and settings that end with it.
     fn body(&mut self, body: &Body, ctx: &mut Ctx) {
+        // An empty body run many times is work too.
+        self.work += 1;
+        if self.work > MAX_WORK {
+            self.work_exhausted(body.span, ctx);
+            return;
+        }
         ctx.env.locals.push(Frame::new());
         let saved = ctx.settings;
         self.statements(&body.statements, ctx);
         ctx.settings = saved;
         if let Some(frame) = ctx.env.locals.pop() {
             self.warn_unused(&frame);
+        }
+    }
+
+    /// Checks, without values, the bodies of procedures no call expanded: everything that does
+    /// not depend on the parameters is checked as it would be in a call.
+    fn check_uncalled(&mut self) {
+        for id in 0..self.procs.len() {
+            let def = Rc::clone(&self.procs[id]);
+            if def.expanded.get() {
+                continue;
+            }
+            let mut ctx = Ctx {
+                env: Env::top(def.file),
+                settings: Settings::default(),
+                calls: Vec::new(),
+                active: vec![id],
+                mode: Mode::Run,
+                dry: true,
+            };
+            ctx.env.locals.push(Frame::new());
+            for p in &def.params {
+                let _ = self.bind(
+                    &mut ctx.env,
+                    p,
+                    scope::Item::Value(super::value::Value::Unknown),
+                    "parameter",
+                    false,
+                );
+            }
+            self.body(&def.body, &mut ctx);
         }
     }
 

@@ -62,7 +62,11 @@ impl Elaborator<'_> {
             ok &= self.option(m.kind, option, &mut mv, ctx).is_ok();
         }
         if ok {
+            let fly = mv.fly;
             self.emit(InstructionKind::Move(mv), span, ctx);
+            if !ctx.dry {
+                self.fly_pending = fly;
+            }
         }
     }
 
@@ -129,10 +133,11 @@ impl Elaborator<'_> {
             OptionKind::Speed(e) => self.rate_option(kind, e, true, &mut mv.limits, ctx)?,
             OptionKind::Accel(e) => self.rate_option(kind, e, false, &mut mv.limits, ctx)?,
             OptionKind::In(e) => {
-                let d = self.duration(e, ctx)?;
+                let v = self.eval(e, ctx)?;
+                let d = self.quantity(&v, e.span, Dim::TIME, ctx)?;
                 if d <= 0.0 {
                     let diag = Diagnostic::error(Code::Range, e.span, "a motion needs time")
-                        .label("zero duration")
+                        .label(format!("{v} is not a positive duration"))
                         .help("give a duration above 0s, or leave `in` out for the fastest motion");
                     return Err(self.report_in(ctx, diag));
                 }
@@ -206,17 +211,41 @@ impl Elaborator<'_> {
     fn rate(&mut self, e: &Expr, dim: Dim, example: &str, ctx: &Ctx) -> Result<Rate, Reported> {
         let v = self.eval(e, ctx)?;
         match v {
+            Value::Unknown => Err(Reported),
             Value::Ratio(r) if r > 0.0 && r <= 1.0 + 1e-12 => Ok(Rate::Ratio(r.min(1.0))),
-            Value::Ratio(_) => {
-                let d =
-                    Diagnostic::error(Code::Range, e.span, format!("{v} is outside 0% to 100%"))
-                        .label("not a fraction of the limit")
-                        .help(
-                            "a ratio scales the arm's limits: give more than 0% and at most 100%",
-                        );
+            Value::Ratio(r) => {
+                let message = if r <= 0.0 {
+                    format!("{v} leaves nothing to move with: a ratio must be more than 0%")
+                } else {
+                    format!("{v} is more than the arm can: a ratio is at most 100%")
+                };
+                let d = Diagnostic::error(Code::Range, e.span, message)
+                    .label("not a fraction of the limit")
+                    .help("a ratio scales the limits: give more than 0% and at most 100%");
                 Err(self.report_in(ctx, d))
             }
-            Value::Quantity(x, d) if d == dim && x > 0.0 => Ok(Rate::Absolute(x)),
+            Value::Quantity(x, d) if d == dim && x > 0.0 => {
+                let arm = self.robot.limits();
+                let top = if dim == Dim::ANGULAR_SPEED {
+                    arm.iter().map(|l| l.max_velocity).fold(0.0, f64::max)
+                } else if dim == Dim::ANGULAR_ACCEL {
+                    arm.iter().map(|l| l.max_acceleration).fold(0.0, f64::max)
+                } else {
+                    f64::INFINITY
+                };
+                if x > top * (1.0 + 1e-9) {
+                    let limit = Value::Quantity(top, dim);
+                    let d = Diagnostic::warning(
+                        Code::Range,
+                        e.span,
+                        format!("{v} is above the arm's limit of {limit}"),
+                    )
+                    .label("the arm's limit applies")
+                    .help(format!("give at most {limit}, or a ratio such as `100%`"));
+                    self.report_in(ctx, d);
+                }
+                Ok(Rate::Absolute(x))
+            }
             Value::Quantity(_, d) if d == dim => {
                 let diag = Diagnostic::error(Code::Range, e.span, format!("{v} is not positive"))
                     .label("must be above zero")
@@ -232,11 +261,21 @@ impl Elaborator<'_> {
                         dim.article_name()
                     ),
                 )
-                .label("no unit")
-                .help(format!(
-                    "write `{}%` for a fraction of the limit, or e.g. {example}",
-                    crate::lang::value::short(n * 100.0)
-                ));
+                .label("no unit");
+                let help = if n > 0.0 && n <= 1.0 {
+                    format!(
+                        "write `{}%` for a fraction of the limit, or e.g. {example}",
+                        crate::lang::value::short(n * 100.0)
+                    )
+                } else if n > 1.0 && n <= 100.0 {
+                    format!(
+                        "write `{}%` for a fraction of the limit, or e.g. {example}",
+                        crate::lang::value::short(n)
+                    )
+                } else {
+                    format!("write e.g. {example}")
+                };
+                let d = d.help(help);
                 Err(self.report_in(ctx, d))
             }
             other => {
@@ -255,40 +294,73 @@ impl Elaborator<'_> {
 
     /// `conf(shoulder, elbow, wrist)` labels.
     fn branch(&mut self, labels: &[ast::Ident; 3], ctx: &Ctx) -> Result<Branch, Reported> {
-        let pick = |this: &mut Self, ident: &ast::Ident, part: &str, options: [&str; 2]| {
-            if let Some(k) = options.iter().position(|o| *o == ident.name) {
-                return Ok(k);
+        const PARTS: [(&str, [&str; 2]); 3] = [
+            ("a shoulder", ["left", "right"]),
+            ("an elbow", ["up", "down"]),
+            ("a wrist", ["noflip", "flip"]),
+        ];
+        let mut picks = [0; 3];
+        let mut failed = None;
+        for (k, ident) in labels.iter().enumerate() {
+            let (part, options) = PARTS[k];
+            if let Some(i) = options.iter().position(|o| *o == ident.name) {
+                picks[k] = i;
+                continue;
             }
-            let guess = options
+            let elsewhere = PARTS
                 .iter()
-                .min_by_key(|o| strsim::levenshtein(o, &ident.name))
-                .copied()
-                .unwrap_or(options[0]);
-            let d = Diagnostic::error(
-                Code::Option,
-                ident.span,
-                format!("`{}` is not a {part} label", ident.name),
-            )
-            .label(format!("expected `{}` or `{}`", options[0], options[1]))
-            .help(format!(
-                "conf takes (shoulder, elbow, wrist): `left|right`, `up|down`, `noflip|flip`; \
-                 did you mean `{guess}`?"
-            ));
-            Err(this.report_in(ctx, d))
-        };
-        let shoulder = pick(self, &labels[0], "shoulder", ["left", "right"]);
-        let elbow = pick(self, &labels[1], "elbow", ["up", "down"]);
-        let wrist = pick(self, &labels[2], "wrist", ["noflip", "flip"]);
-        let (shoulder, elbow, wrist) = (shoulder?, elbow?, wrist?);
+                .enumerate()
+                .find(|(j, (_, opts))| *j != k && opts.contains(&ident.name.as_str()));
+            let d = if let Some((_, (other, _))) = elsewhere {
+                Diagnostic::error(
+                    Code::Option,
+                    ident.span,
+                    format!("`{}` is {other} label, written where {part} label belongs", ident.name),
+                )
+                .label("in the wrong place")
+                .help("conf takes (shoulder, elbow, wrist) in that order, e.g. `conf(right, up, noflip)`")
+            } else {
+                let guess = options
+                    .iter()
+                    .min_by_key(|o| strsim::levenshtein(o, &ident.name))
+                    .copied()
+                    .unwrap_or(options[0]);
+                Diagnostic::error(
+                    Code::Option,
+                    ident.span,
+                    format!("`{}` is not {part} label", ident.name),
+                )
+                .label(format!("expected `{}` or `{}`", options[0], options[1]))
+                .help(format!(
+                    "conf takes (shoulder, elbow, wrist): `left|right`, `up|down`, \
+                     `noflip|flip`; did you mean `{guess}`?"
+                ))
+            };
+            failed = Some(self.report_in(ctx, d));
+        }
+        if let Some(r) = failed {
+            return Err(r);
+        }
         Ok(Branch {
-            shoulder: [Shoulder::Left, Shoulder::Right][shoulder],
-            elbow: [Elbow::Up, Elbow::Down][elbow],
-            wrist: [Wrist::NoFlip, Wrist::Flip][wrist],
+            shoulder: [Shoulder::Left, Shoulder::Right][picks[0]],
+            elbow: [Elbow::Up, Elbow::Down][picks[1]],
+            wrist: [Wrist::NoFlip, Wrist::Flip][picks[2]],
         })
     }
 
     /// A setting: changes the settings for the rest of the body.
-    pub(super) fn setting(&mut self, setting: &Setting, ctx: &mut Ctx) {
+    pub(super) fn setting(&mut self, setting: &Setting, span: Span, ctx: &mut Ctx) {
+        if let (Some(fly), false) = (self.fly_pending, ctx.dry) {
+            let d = Diagnostic::error(
+                Code::Fly,
+                span,
+                "a setting changes while the arm flies through a target",
+            )
+            .label("between `fly` and the next motion")
+            .with_secondary(fly, "flies through here")
+            .help("move the setting before the motion with `fly`, or remove `fly`; only `suction` and `log` may come between");
+            self.report_in(ctx, d);
+        }
         let mut next: Limits = ctx.settings.limits;
         let result = match setting {
             Setting::Speed(Axis::Joint, e) => self

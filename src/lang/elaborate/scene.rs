@@ -82,6 +82,15 @@ impl Elaborator<'_> {
         span: Span,
         ctx: &mut Ctx,
     ) {
+        let before = self.mission.scene.blocks.len();
+        self.declare_block(name, at, size, span, ctx);
+        if self.mission.scene.blocks.len() == before {
+            // Later uses of the name would only repeat this error.
+            self.poisoned[ctx.env.file.0 as usize].insert(name.name.clone());
+        }
+    }
+
+    fn declare_block(&mut self, name: &Ident, at: &Expr, size: &Triple, span: Span, ctx: &mut Ctx) {
         let Ok(v) = self.eval(at, ctx) else { return };
         let pose = match v {
             Value::Pose(p) => p,
@@ -158,6 +167,22 @@ impl Elaborator<'_> {
                 Err(()) => return,
             },
             ExpectPlace::At(e) => match self.eval(e, ctx) {
+                Ok(Value::Pose(p))
+                    if 1.0 - (p.rotation * nalgebra::Vector3::z()).z > 0.5 * FLAT * FLAT =>
+                {
+                    let d = Diagnostic::error(
+                        Code::Scene,
+                        e.span,
+                        "a block rests flat, so it can never be at a tilted pose",
+                    )
+                    .label("rx or ry is not 0")
+                    .help(
+                        "expect the block's bottom-face pose, `p(x, y, z, 0, 0, yaw)`; a cup pose \
+                         such as `top(...)` points down, the block does not",
+                    );
+                    self.report(d);
+                    return;
+                }
                 Ok(Value::Pose(p)) => Place::At(p),
                 Ok(other) => {
                     self.wrong_kind(&other, e.span, "a pose", ctx);
@@ -171,26 +196,29 @@ impl Elaborator<'_> {
         let (mut got_mm, mut got_rad) = (false, false);
         for t in within {
             let Ok(v) = self.eval(t, ctx) else { return };
-            match v {
-                Value::Quantity(x, d) if d == Dim::LENGTH && !got_mm && x >= 0.0 => {
+            let problem = match v {
+                Value::Quantity(x, _) if x < 0.0 => Some("a tolerance cannot be negative"),
+                Value::Quantity(x, d) if d == Dim::LENGTH && !got_mm => {
                     tolerance_mm = x;
                     got_mm = true;
+                    None
                 }
-                Value::Quantity(x, d) if d == Dim::ANGLE && !got_rad && x >= 0.0 => {
+                Value::Quantity(x, d) if d == Dim::ANGLE && !got_rad => {
                     tolerance_rad = x;
                     got_rad = true;
+                    None
                 }
-                other => {
-                    let d = Diagnostic::error(
-                        Code::Unit,
-                        t.span,
-                        format!("expected a length or an angle tolerance, found {}", other.kind()),
-                    )
-                    .label(format!("this is {other}"))
-                    .help("write `within 3mm`, `within 3deg` or `within 3mm, 3deg`, each once and not negative");
-                    self.report(d);
-                    return;
+                Value::Quantity(_, d) if d == Dim::LENGTH || d == Dim::ANGLE => {
+                    Some("this tolerance is given twice")
                 }
+                _ => Some("expected a length or an angle tolerance"),
+            };
+            if let Some(problem) = problem {
+                let d = Diagnostic::error(Code::Unit, t.span, format!("{problem}: {v}"))
+                    .label(format!("this is {}", v.kind()))
+                    .help("write `within 3mm`, `within 3deg` or `within 3mm, 3deg`: at most one of each, not negative");
+                self.report(d);
+                return;
             }
         }
         self.mission.scene.expects.push(Expect {

@@ -1,15 +1,14 @@
 //! Names: scopes, bindings, lookup with suggestions, and unused-name warnings.
 
+use std::cell::Cell;
 use std::collections::HashMap;
+use std::rc::Rc;
 
 use super::{Elaborator, ProcId, Reported};
 use crate::diagnostic::{Code, Diagnostic};
 use crate::lang::ast::Ident;
 use crate::lang::source::{FileId, Span};
 use crate::lang::value::Value;
-
-/// Index of a binding in `Elaborator::bindings`.
-pub(super) type BindingId = usize;
 
 /// What a name stands for.
 #[derive(Clone, Debug)]
@@ -20,10 +19,11 @@ pub(super) enum Item {
     Proc(ProcId),
 }
 
-/// A name in a frame.
+/// A name in a frame. The binding's bookkeeping is shared with the frames it is imported into,
+/// and freed with the last of them.
 #[derive(Clone, Debug)]
 pub(super) struct Entry {
-    pub(super) id: BindingId,
+    pub(super) info: Rc<BindingInfo>,
     pub(super) item: Item,
 }
 
@@ -31,11 +31,11 @@ pub(super) struct Entry {
 pub(super) type Frame = HashMap<String, Entry>;
 
 /// Bookkeeping for one binding.
-#[derive(Clone, Debug)]
+#[derive(Debug)]
 pub(super) struct BindingInfo {
     pub(super) name: String,
     pub(super) span: Span,
-    pub(super) used: bool,
+    pub(super) used: Cell<bool>,
     /// Whether an unused binding deserves a warning (not for exports of a library file).
     pub(super) warn_unused: bool,
     /// `let`, `proc`, ... for messages.
@@ -74,13 +74,13 @@ impl Elaborator<'_> {
         item: Item,
         what: &'static str,
         warn_unused: bool,
-    ) -> Result<BindingId, Reported> {
+    ) -> Result<(), Reported> {
         let frame = match env.locals.last() {
             Some(frame) => frame,
             None => &self.modules[env.file.0 as usize],
         };
         if let Some(existing) = frame.get(&name.name) {
-            let first = self.bindings[existing.id].span;
+            let first = existing.info.span;
             let d = Diagnostic::error(
                 Code::Rebind,
                 name.span,
@@ -91,22 +91,48 @@ impl Elaborator<'_> {
             .help("names are immutable; choose another name, or bind it in an inner body");
             return Err(self.report(d));
         }
-        let id = self.bindings.len();
+        if super::builtins::is_builtin(&name.name) {
+            let d = Diagnostic::warning(
+                Code::Shadow,
+                name.span,
+                format!("`{}` hides the built-in function {}(...)", name.name, name.name),
+            )
+            .label("hides a built-in")
+            .help(format!("the function `{}` cannot be called where this name is visible; choose another name", name.name));
+            self.diagnostics.push(d);
+        } else if let Some(param) = env
+            .locals
+            .iter()
+            .rev()
+            .skip(1)
+            .find_map(|f| f.get(&name.name))
+            .filter(|e| e.info.what == "parameter")
+        {
+            let d = Diagnostic::warning(
+                Code::Shadow,
+                name.span,
+                format!("`{}` hides the parameter of the same name", name.name),
+            )
+            .label("hides a parameter")
+            .with_secondary(param.info.span, "the parameter")
+            .help("after this the parameter cannot be used; choose another name");
+            self.diagnostics.push(d);
+        }
         // A use reported as "bound later" already counts as a use.
         let used = self.early_uses.remove(&(env.file, name.name.clone()));
-        self.bindings.push(BindingInfo {
+        let info = Rc::new(BindingInfo {
             name: name.name.clone(),
             span: name.span,
-            used,
+            used: Cell::new(used),
             warn_unused: warn_unused && !name.name.starts_with('_'),
             what,
         });
-        let entry = Entry { id, item };
+        let entry = Entry { info, item };
         match env.locals.last_mut() {
             Some(frame) => frame.insert(name.name.clone(), entry),
             None => self.modules[env.file.0 as usize].insert(name.name.clone(), entry),
         };
-        Ok(id)
+        Ok(())
     }
 
     /// The entry for `name`, marked used; `None` if it is not bound.
@@ -117,9 +143,8 @@ impl Elaborator<'_> {
             .rev()
             .find_map(|f| f.get(name))
             .or_else(|| self.modules[env.file.0 as usize].get(name))?;
-        let (id, item) = (entry.id, entry.item.clone());
-        self.bindings[id].used = true;
-        Some(item)
+        entry.info.used.set(true);
+        Some(entry.item.clone())
     }
 
     /// The error for a name that is not bound (or nothing, for a name whose binding had a
@@ -145,12 +170,28 @@ impl Elaborator<'_> {
                 "`{}` is bound at line {line}, after this use; move it before",
                 name.name
             ));
+        } else if let Some(other) = self.bound_elsewhere(env, &name.name) {
+            d = d.help(format!(
+                "`{}` is bound in {other}, which this file does not import; a file sees its own \
+                 names and those of the files it imports",
+                name.name
+            ));
         } else if let Some(suggestion) = self.suggest(env, &name.name, extra) {
             // The misspelt use was meant for this binding: do not also call it unused.
             let _ = self.lookup(env, &suggestion);
             d = d.help(format!("did you mean `{suggestion}`?"));
         }
         self.report(d)
+    }
+
+    /// Another loaded file whose top level binds `name` (when this one cannot see it).
+    fn bound_elsewhere(&self, env: &Env, name: &str) -> Option<String> {
+        self.modules
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| *i != env.file.0 as usize)
+            .find_map(|(_, frame)| frame.get(name))
+            .map(|e| format!("`{}`", self.sources.file(e.info.span.file).name()))
     }
 
     /// The visible name (or extra candidate) closest to `name`.
@@ -164,18 +205,17 @@ impl Elaborator<'_> {
             .chain(extra.iter().copied());
         visible
             .map(|c| (strsim::levenshtein(name, c), c))
-            .filter(|(d, c)| *d <= 2.max(name.len() / 4) && *d < c.len().max(2))
+            .filter(|(d, c)| *c != name && *d <= 2.max(name.len() / 4) && *d < c.len().max(2))
             .min_by_key(|(d, _)| *d)
             .map(|(_, c)| c.to_string())
     }
 
     /// Warnings for the unused bindings of a frame that is being closed.
     pub(super) fn warn_unused(&mut self, frame: &Frame) {
-        let mut ids: Vec<BindingId> = frame.values().map(|e| e.id).collect();
-        ids.sort_unstable();
-        for id in ids {
-            let info = &self.bindings[id];
-            if info.warn_unused && !info.used {
+        let mut infos: Vec<&Rc<BindingInfo>> = frame.values().map(|e| &e.info).collect();
+        infos.sort_by_key(|i| (i.span.file, i.span.start));
+        for info in infos {
+            if info.warn_unused && !info.used.get() {
                 let d = Diagnostic::warning(
                     Code::Unused,
                     info.span,

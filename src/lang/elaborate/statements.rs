@@ -8,7 +8,7 @@ use crate::diagnostic::{Code, Diagnostic};
 use crate::lang::ast::{Body, Call, Expr, File, Ident, Stmt, StmtKind};
 use crate::lang::mission::{Instruction, InstructionKind};
 use crate::lang::source::Span;
-use crate::lang::value::Value;
+use crate::lang::value::{Value, short};
 
 /// Names bound at the top level of a file, with their spans (for "bound later" help).
 pub(super) fn top_level_names(file: &File) -> Vec<(String, Span)> {
@@ -59,6 +59,11 @@ impl Elaborator<'_> {
     }
 
     fn statement(&mut self, stmt: &Stmt, ctx: &mut Ctx) {
+        self.work += 1;
+        if self.work > super::MAX_WORK {
+            self.work_exhausted(stmt.span, ctx);
+            return;
+        }
         if ctx.mode == Mode::Declare && runs(&stmt.kind) {
             let d = Diagnostic::error(
                 Code::Import,
@@ -122,12 +127,15 @@ impl Elaborator<'_> {
             StmtKind::Wait { duration } => {
                 if let Ok(d) = self.duration(duration, ctx) {
                     self.emit(InstructionKind::Wait(d), stmt.span, ctx);
+                    if !ctx.dry {
+                        self.fly_pending = None;
+                    }
                 }
             }
             StmtKind::Log { text } => {
                 self.emit(InstructionKind::Log(text.clone()), stmt.span, ctx);
             }
-            StmtKind::Setting(setting) => self.setting(setting, ctx),
+            StmtKind::Setting(setting) => self.setting(setting, stmt.span, ctx),
             StmtKind::Table { z } => self.table(z, stmt.span, ctx),
             StmtKind::Obstacle { name, centre, size } => {
                 self.obstacle(name, centre, size, stmt.span, ctx);
@@ -164,10 +172,23 @@ impl Elaborator<'_> {
         let (Ok(a), Ok(b)) = (self.loop_bound(start, ctx), self.loop_bound(end, ctx)) else {
             return;
         };
+        if b <= a {
+            let d = Diagnostic::warning(
+                Code::Range,
+                end.span,
+                format!("`for {} in {a}..{b}` runs no times", var.name),
+            )
+            .label("the end is not above the start")
+            .help("the range runs from the start up to one below the end; swap them to count up");
+            self.report_in(ctx, d);
+        }
         if b - a > MAX_LOOP_COUNT as i64 {
-            let d = Diagnostic::error(Code::Range, end.span, "the loop is too long")
+            let d = Diagnostic::error(Code::Range, end.span, "the loop runs too many times")
                 .label(format!("{} iterations", b - a))
-                .help(format!("at most {MAX_LOOP_COUNT} iterations"));
+                .help(format!(
+                    "a loop runs at most {} times",
+                    short(MAX_LOOP_COUNT)
+                ));
             self.report_in(ctx, d);
             return;
         }
@@ -183,9 +204,27 @@ impl Elaborator<'_> {
         }
     }
 
-    /// Appends an instruction to the mission.
+    /// Reports, once, that elaboration has run out of work.
+    pub(super) fn work_exhausted(&mut self, span: Span, ctx: &Ctx) {
+        if !self.too_large {
+            self.too_large = true;
+            let d = Diagnostic::error(
+                Code::TooLarge,
+                span,
+                format!("elaboration runs more than {} statements", super::MAX_WORK),
+            )
+            .label("still running here")
+            .help(
+                "check the loop counts: every loop is expanded before the arm moves, even one \
+                 that does nothing",
+            );
+            self.report_in(ctx, d);
+        }
+    }
+
+    /// Appends an instruction to the mission (not when checking a procedure dry).
     pub(super) fn emit(&mut self, kind: InstructionKind, span: Span, ctx: &Ctx) {
-        if !self.room_left(span) {
+        if ctx.dry || !self.room_left(span) {
             return;
         }
         self.mission.instructions.push(Instruction {
@@ -207,6 +246,7 @@ impl Elaborator<'_> {
                 .with_secondary(first.span, "first here")
                 .help("give each parameter its own name");
                 self.report(d);
+                self.poisoned[ctx.env.file.0 as usize].insert(name.name.clone());
                 return;
             }
         }
@@ -216,6 +256,7 @@ impl Elaborator<'_> {
             params: params.to_vec(),
             body: body.clone(),
             file: ctx.env.file,
+            expanded: std::cell::Cell::new(false),
         }));
         let warn = ctx.mode == Mode::Run;
         let _ = self.bind(&mut ctx.env, name, Item::Proc(id), "procedure", warn);
@@ -325,6 +366,11 @@ impl Elaborator<'_> {
                 Err(_) => return,
             }
         }
+        if ctx.dry {
+            // Checked dry, the callee is checked on its own.
+            return;
+        }
+        def.expanded.set(true);
         let mut params = Frame::new();
         let mut inner = Ctx {
             env: super::scope::Env {
@@ -345,6 +391,7 @@ impl Elaborator<'_> {
                 .chain(std::iter::once(id))
                 .collect(),
             mode: Mode::Run,
+            dry: false,
         };
         inner.env.locals.push(std::mem::take(&mut params));
         for (p, v) in def.params.iter().zip(args) {
@@ -356,6 +403,9 @@ impl Elaborator<'_> {
     /// A `repeat` count: a whole number, not negative.
     fn loop_count(&mut self, count: &Expr, ctx: &Ctx, what: &str) -> Result<u64, super::Reported> {
         let v = self.eval(count, ctx)?;
+        if v == Value::Unknown {
+            return Ok(1);
+        }
         let Some(n) = v.as_number() else {
             let d = Diagnostic::error(
                 Code::Type,
@@ -366,14 +416,32 @@ impl Elaborator<'_> {
             .help("write a whole number such as `3`");
             return Err(self.report_in(ctx, d));
         };
-        if n < 0.0 || n.fract() != 0.0 || n > MAX_LOOP_COUNT {
+        let problem = if n < 0.0 {
+            Some((
+                "cannot run a negative number of times",
+                "write a whole number, 0 or more".to_string(),
+            ))
+        } else if n.fract() != 0.0 {
+            Some((
+                "needs a whole number of times",
+                "write a whole number such as `3`".to_string(),
+            ))
+        } else if n > MAX_LOOP_COUNT {
+            Some((
+                "runs too many times",
+                format!("a loop runs at most {} times", short(MAX_LOOP_COUNT)),
+            ))
+        } else {
+            None
+        };
+        if let Some((what_wrong, help)) = problem {
             let d = Diagnostic::error(
                 Code::Range,
                 count.span,
-                format!("`{what}` needs a whole number of times, at least 0, found {v}"),
+                format!("`{what}` {what_wrong}: {v}"),
             )
             .label("not a count")
-            .help(format!("write a whole number from 0 to {MAX_LOOP_COUNT}"));
+            .help(help);
             return Err(self.report_in(ctx, d));
         }
         Ok(n as u64)
@@ -382,15 +450,31 @@ impl Elaborator<'_> {
     /// A `for` bound: a whole number.
     fn loop_bound(&mut self, e: &Expr, ctx: &Ctx) -> Result<i64, super::Reported> {
         let v = self.eval(e, ctx)?;
+        if v == Value::Unknown {
+            return Ok(0);
+        }
         match v.as_number() {
             Some(n) if n.fract() == 0.0 && n.abs() <= MAX_LOOP_COUNT => Ok(n as i64),
+            Some(n) if n.fract() == 0.0 => {
+                let d = Diagnostic::error(
+                    Code::Range,
+                    e.span,
+                    format!("a `for` bound is too large: {v}"),
+                )
+                .label("beyond the loop limit")
+                .help(format!(
+                    "a loop runs at most {} times",
+                    short(MAX_LOOP_COUNT)
+                ));
+                Err(self.report_in(ctx, d))
+            }
             _ => {
                 let d = Diagnostic::error(
                     Code::Range,
                     e.span,
                     format!("a `for` range needs whole numbers, found {v}"),
                 )
-                .label(format!("this is {v}"))
+                .label(format!("this is {}", v.kind()))
                 .help("write e.g. `for i in 0..3`");
                 Err(self.report_in(ctx, d))
             }

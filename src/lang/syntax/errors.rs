@@ -13,6 +13,12 @@ const STATEMENT_WORDS: &[&str] = &[
     "speed", "accel", "jerk", "tool", "table", "obstacle", "block", "expect",
 ];
 
+/// Reserved words (the grammar's `reserved` rule): they cannot be names.
+pub(super) const RESERVED: &[&str] = &[
+    "import", "let", "proc", "repeat", "for", "moveJ", "moveL", "home", "via", "speed", "accel",
+    "jerk", "in", "conf", "fly", "suction", "wait", "log", "tool", "pi",
+];
+
 /// Keywords of motion options.
 const OPTION_WORDS: &[&str] = &["via", "speed", "accel", "in", "conf", "fly"];
 
@@ -36,6 +42,12 @@ pub(super) fn describe(file: FileId, text: &str, e: &Error<Rule>) -> Diagnostic 
     let shown = shown_found(&found, text, at);
     let line_start = text[..at].rfind('\n').map_or(0, |i| i + 1);
     let before = text[line_start..at].trim();
+    let line_end = text[at..].find('\n').map_or(text.len(), |i| at + i);
+    let line = &text[line_start..line_end];
+
+    if let Some(d) = special_case(file, text, at, &found, line_start, line) {
+        return d;
+    }
 
     // The file ends inside a `{ ... }` body.
     if text[at..].trim().is_empty() {
@@ -51,7 +63,7 @@ pub(super) fn describe(file: FileId, text: &str, e: &Error<Rule>) -> Diagnostic 
     }
 
     // A `}` that closes nothing.
-    if found == "}" && before.is_empty() {
+    if found == "}" && super::brace_depth(&text[..at]) <= 0 {
         return Diagnostic::error(Code::Syntax, span, "`}` without a matching `{`")
             .label("closes nothing")
             .help("remove it, or check the line that should open the body");
@@ -65,6 +77,15 @@ pub(super) fn describe(file: FileId, text: &str, e: &Error<Rule>) -> Diagnostic 
     // An unclosed `(` on this line.
     if let Some(open) = unclosed_paren(&text[line_start..at]) {
         let open = line_start + open;
+        // A call's `(` sits right after its name: `p(`.
+        let called =
+            text[line_start..open].ends_with(|c: char| c.is_ascii_alphanumeric() || c == '_');
+        if found == "," && !called {
+            return Diagnostic::error(Code::Syntax, span, "a list of values cannot stand here")
+                .label("a second value")
+                .with_secondary(Span::new(file, open, open + 1), "parentheses group one value")
+                .help("a pose is `p(x, y, z, rx, ry, rz)` and joints are `j(q1, ..., q6)`; plain parentheses hold a single value");
+        }
         return Diagnostic::error(
             Code::Syntax,
             span,
@@ -167,6 +188,28 @@ fn unclosed_paren(line: &str) -> Option<usize> {
 
 /// `2sec`: the unit does not exist; suggest the one meant.
 fn unknown_unit(span: Span, found: &str) -> Diagnostic {
+    if found.eq_ignore_ascii_case("min") || found.starts_with("min") {
+        return Diagnostic::error(Code::Syntax, span, format!("unknown unit `{found}`"))
+            .label("not a unit")
+            .help("minutes are not a unit; write seconds, e.g. `120s`");
+    }
+    if found.ends_with("/s^3") && !found.starts_with("deg") && !found.starts_with("rad") {
+        return Diagnostic::error(Code::Syntax, span, format!("unknown unit `{found}`"))
+            .label("not a unit")
+            .help("jerk exists only for joints: `jerk joint 2500deg/s^3` (or `rad/s^3`)");
+    }
+    let symbols: Vec<&str> = Unit::ALL.iter().map(|(_, s)| *s).collect();
+    let help = match meant_unit(found) {
+        Some(unit) => format!("did you mean `{unit}`?"),
+        None => format!("units are {}", symbols.join(", ")),
+    };
+    Diagnostic::error(Code::Syntax, span, format!("unknown unit `{found}`"))
+        .label("not a unit")
+        .help(help)
+}
+
+/// The unit a misspelt one most likely means (`sec` is `s`, `degrees` is `deg`).
+fn meant_unit(found: &str) -> Option<&'static str> {
     const ALIASES: &[(&str, &str)] = &[
         ("sec", "s"),
         ("secs", "s"),
@@ -186,20 +229,201 @@ fn unknown_unit(span: Span, found: &str) -> Diagnostic {
         ("millimetres", "mm"),
         ("percent", "%"),
     ];
-    let symbols: Vec<&str> = Unit::ALL.iter().map(|(_, s)| *s).collect();
+    let symbols: Vec<&'static str> = Unit::ALL.iter().map(|(_, s)| *s).collect();
     let lower = found.to_ascii_lowercase();
-    let meant = ALIASES
+    ALIASES
         .iter()
         .find(|(alias, _)| *alias == lower)
         .map(|(_, unit)| *unit)
-        .or_else(|| closest(found, &symbols));
-    let help = match meant {
-        Some(unit) => format!("did you mean `{unit}`?"),
-        None => format!("units are {}", symbols.join(", ")),
-    };
-    Diagnostic::error(Code::Syntax, span, format!("unknown unit `{found}`"))
-        .label("not a unit")
-        .help(help)
+        .or_else(|| closest(found, &symbols))
+}
+
+/// Mistakes common enough to deserve their own words.
+fn special_case(
+    file: FileId,
+    text: &str,
+    at: usize,
+    found: &str,
+    line_start: usize,
+    line: &str,
+) -> Option<Diagnostic> {
+    let span = Span::new(file, at, at + found.len().max(1));
+    let before = text[line_start..at].trim_end();
+    non_ascii_name(file, line_start, line)
+        .or_else(|| reserved_name(found, before, span))
+        .or_else(|| text_problem(file, at, found, &line[at - line_start..], span))
+        .or_else(|| unit_problem(file, text, at, found, line_start, span))
+        .or_else(|| proc_without_params(file, line_start, line))
+}
+
+/// A name with letters outside ASCII.
+fn non_ascii_name(file: FileId, line_start: usize, line: &str) -> Option<Diagnostic> {
+    let (offset, word) = non_ascii_word(line)?;
+    let start = line_start + offset;
+    Some(
+        Diagnostic::error(
+            Code::Syntax,
+            Span::new(file, start, start + word.len()),
+            format!("`{word}` cannot be a name"),
+        )
+        .label("not ASCII")
+        .help("names use ASCII letters, digits and `_`; rename it"),
+    )
+}
+
+/// A reserved word where a name belongs.
+fn reserved_name(found: &str, before: &str, span: Span) -> Option<Diagnostic> {
+    let name_expected = before.ends_with("let")
+        || before.ends_with("for")
+        || before.ends_with('(')
+        || before.ends_with(',');
+    (RESERVED.contains(&found) && name_expected).then(|| {
+        Diagnostic::error(
+            Code::Syntax,
+            span,
+            format!("`{found}` is a reserved word and cannot be a name"),
+        )
+        .label("reserved")
+        .help(format!("choose another name, e.g. `{found}_`"))
+    })
+}
+
+/// A text that is not closed, or has an escape that does not exist. `rest` starts at the
+/// opening quote.
+fn text_problem(
+    file: FileId,
+    at: usize,
+    found: &str,
+    rest: &str,
+    span: Span,
+) -> Option<Diagnostic> {
+    if found != "\"" {
+        return None;
+    }
+    let inside = &rest[1..];
+    let mut chars = inside.char_indices();
+    while let Some((i, c)) = chars.next() {
+        match c {
+            '"' => return None,
+            '\\' => {
+                if let Some((_, other)) = chars
+                    .next()
+                    .filter(|(_, e)| !matches!(e, '"' | '\\' | 'n' | 't'))
+                {
+                    let start = at + 1 + i;
+                    return Some(
+                        Diagnostic::error(
+                            Code::Syntax,
+                            Span::new(file, start, start + 1 + other.len_utf8()),
+                            format!("unknown escape `\\{other}` in a text"),
+                        )
+                        .label("not an escape")
+                        .help("the escapes are `\\\"`, `\\\\`, `\\n` and `\\t`; write `\\\\` for a backslash"),
+                    );
+                }
+            }
+            _ => {}
+        }
+    }
+    Some(
+        Diagnostic::error(Code::Syntax, span, "this text is not closed")
+            .label("opened here")
+            .help("end it with `\"` on the same line"),
+    )
+}
+
+/// A number, a space, then its unit (`2 s`, `30 mm/s`, `2 sec`); or a unit with more after it
+/// (`mm/s^3`), where the whole word is the unknown unit.
+fn unit_problem(
+    file: FileId,
+    text: &str,
+    at: usize,
+    found: &str,
+    line_start: usize,
+    span: Span,
+) -> Option<Diagnostic> {
+    let before = text[line_start..at].trim_end();
+    let spaced = text[line_start..at].ends_with(char::is_whitespace);
+    if let Some(number) = trailing_number(before).filter(|_| spaced) {
+        let unit = Unit::ALL
+            .iter()
+            .map(|(_, s)| *s)
+            .filter(|u| {
+                text[at..].starts_with(u)
+                    && !text[at + u.len()..].starts_with(|c: char| c.is_ascii_alphanumeric())
+            })
+            .max_by_key(|u| u.len())
+            .or_else(|| starts_word(found).then(|| meant_unit(found)).flatten());
+        if let Some(unit) = unit {
+            return Some(
+                Diagnostic::error(Code::Syntax, span, "a unit follows its number directly")
+                    .label("separated from its number")
+                    .help(format!("write `{number}{unit}`, without the space")),
+            );
+        }
+    }
+    if at > 0 && (found.starts_with('^') || found.starts_with('/')) {
+        let start = text[..at]
+            .rfind(|c: char| c.is_ascii_digit() || c == '.')
+            .map(|i| i + 1)?;
+        let end = text[at..]
+            .find(|c: char| c.is_whitespace() || c == ',' || c == ')')
+            .map_or(text.len(), |i| at + i);
+        let token = &text[start..end];
+        if token.starts_with(|c: char| c.is_ascii_alphabetic()) {
+            return Some(unknown_unit(Span::new(file, start, end), token));
+        }
+    }
+    None
+}
+
+/// `proc name { ... }` without its parameter list.
+fn proc_without_params(file: FileId, line_start: usize, line: &str) -> Option<Diagnostic> {
+    let words: Vec<&str> = line.split_whitespace().collect();
+    let plain_name = |w: &&str| w.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
+    if words.first() != Some(&"proc")
+        || !words.get(1).is_some_and(plain_name)
+        || !words.get(2).is_some_and(|w| w.starts_with('{'))
+    {
+        return None;
+    }
+    let name = words[1];
+    let start = line_start + line.find("proc").unwrap_or(0);
+    Some(
+        Diagnostic::error(
+            Code::Syntax,
+            Span::new(file, start, start + 4 + 1 + name.len()),
+            "a procedure lists its parameters in parentheses",
+        )
+        .label("no `(...)` after the name")
+        .help(format!(
+            "write `proc {name}() {{ ... }}`, with its parameters between the parentheses"
+        )),
+    )
+}
+
+/// The first word of `line` (outside texts and comments) that mixes in letters outside ASCII,
+/// with its offset.
+fn non_ascii_word(line: &str) -> Option<(usize, &str)> {
+    let (index, _) = super::code_chars(line).find(|(_, c)| !c.is_ascii() && c.is_alphabetic())?;
+    let start = line[..index]
+        .rfind(|c: char| !(c.is_alphanumeric() || c == '_'))
+        .map_or(0, |i| {
+            i + line[i..].chars().next().map_or(1, char::len_utf8)
+        });
+    let end = line[index..]
+        .find(|c: char| !(c.is_alphanumeric() || c == '_'))
+        .map_or(line.len(), |i| index + i);
+    Some((start, &line[start..end]))
+}
+
+/// The number `text` ends with, if it ends with one.
+fn trailing_number(text: &str) -> Option<&str> {
+    let start = text
+        .rfind(|c: char| !(c.is_ascii_digit() || c == '.'))
+        .map_or(0, |i| i + 1);
+    let number = &text[start..];
+    (!number.is_empty() && number.starts_with(|c: char| c.is_ascii_digit())).then_some(number)
 }
 
 /// When the parse failed right after the first word of a line, and that word is not a keyword

@@ -27,14 +27,39 @@ pub(super) fn internal(span: Span) -> Diagnostic {
     .help("please report this script; the parser and its grammar disagree")
 }
 
-/// Lowering for one file.
+/// Lowering for one file. A statement that cannot be lowered is reported and left out, so
+/// the rest of the file still counts.
 pub(super) struct Lower {
     file: FileId,
+    errors: std::cell::RefCell<Vec<Diagnostic>>,
+    poisoned: std::cell::RefCell<Vec<String>>,
 }
 
 impl Lower {
     pub(super) fn new(file: FileId) -> Lower {
-        Lower { file }
+        Lower {
+            file,
+            errors: std::cell::RefCell::new(Vec::new()),
+            poisoned: std::cell::RefCell::new(Vec::new()),
+        }
+    }
+
+    /// The statements left out, and the names they would have bound.
+    pub(super) fn into_errors(self) -> (Vec<Diagnostic>, Vec<String>) {
+        (self.errors.into_inner(), self.poisoned.into_inner())
+    }
+
+    /// Lowers a statement, or records why it cannot be and leaves it out.
+    fn statement_or_skip(&self, pair: Pair<'_, Rule>) -> Option<Stmt> {
+        let text = pair.as_str().to_string();
+        match self.statement(pair) {
+            Ok(s) => Some(s),
+            Err(d) => {
+                self.errors.borrow_mut().push(d);
+                self.poisoned.borrow_mut().extend(super::bound_names(&text));
+                None
+            }
+        }
     }
 
     fn span(&self, pair: &Pair<'_, Rule>) -> Span {
@@ -73,14 +98,13 @@ impl Lower {
         }
     }
 
-    pub(super) fn file(&self, pair: Pair<'_, Rule>) -> Result<File> {
-        let mut statements = Vec::new();
-        for p in pair.into_inner() {
-            if p.as_rule() != Rule::EOI {
-                statements.push(self.statement(p)?);
-            }
-        }
-        Ok(File { statements })
+    pub(super) fn file(&self, pair: Pair<'_, Rule>) -> File {
+        let statements = pair
+            .into_inner()
+            .filter(|p| p.as_rule() != Rule::EOI)
+            .filter_map(|p| self.statement_or_skip(p))
+            .collect();
+        File { statements }
     }
 
     pub(super) fn lone_expr(&self, pair: Pair<'_, Rule>) -> Result<Expr> {
@@ -90,13 +114,13 @@ impl Lower {
         self.expr(e)
     }
 
-    fn body(&self, pair: Pair<'_, Rule>) -> Result<Body> {
+    fn body(&self, pair: Pair<'_, Rule>) -> Body {
         let span = self.span(&pair);
         let statements = pair
             .into_inner()
-            .map(|p| self.statement(p))
-            .collect::<Result<Vec<_>>>()?;
-        Ok(Body { statements, span })
+            .filter_map(|p| self.statement_or_skip(p))
+            .collect();
+        Body { statements, span }
     }
 
     fn statement(&self, pair: Pair<'_, Rule>) -> Result<Stmt> {
@@ -167,14 +191,14 @@ impl Lower {
             params = next.into_inner().map(|p| self.ident(p)).collect();
             next = self.next_content(&mut inner, span)?;
         }
-        let body = self.body(next)?;
+        let body = self.body(next);
         Ok(StmtKind::Proc { name, params, body })
     }
 
     fn lower_repeat(&self, pair: Pair<'_, Rule>, span: Span) -> Result<StmtKind> {
         let mut inner = pair.into_inner();
         let count = self.slot(self.next_content(&mut inner, span)?)?;
-        let body = self.body(self.next_content(&mut inner, span)?)?;
+        let body = self.body(self.next_content(&mut inner, span)?);
         Ok(StmtKind::Repeat { count, body })
     }
 
@@ -183,7 +207,7 @@ impl Lower {
         let var = self.ident(self.next_content(&mut inner, span)?);
         let start = self.slot(self.next_content(&mut inner, span)?)?;
         let end = self.slot(self.next_content(&mut inner, span)?)?;
-        let body = self.body(self.next_content(&mut inner, span)?)?;
+        let body = self.body(self.next_content(&mut inner, span)?);
         Ok(StmtKind::For {
             var,
             start,

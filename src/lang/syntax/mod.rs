@@ -48,6 +48,13 @@ pub const MAX_OPERATORS_PER_LINE: usize = 256;
 
 /// Parses a whole file, recovering from syntax errors statement by statement.
 pub fn parse_file(file: FileId, text: &str) -> Parsed {
+    // A byte-order mark (Windows editors write one) is not part of the script.
+    let bom = '\u{feff}';
+    if let Some(rest) = text.strip_prefix(bom) {
+        let mut without = " ".repeat(bom.len_utf8());
+        without.push_str(rest);
+        return parse_file(file, &without);
+    }
     if let Some((at, why)) = too_complex(text) {
         let d = syntax_error(Span::new(file, at, at + 1), why)
             .label("here")
@@ -66,30 +73,21 @@ pub fn parse_file(file: FileId, text: &str) -> Parsed {
     loop {
         match ArmParser::parse(Rule::file, &work) {
             Ok(mut pairs) => {
-                let lowered = pairs.next().map_or_else(
-                    || {
-                        Ok(ast::File {
-                            statements: Vec::new(),
-                        })
+                let lower = lower::Lower::new(file);
+                let ast = pairs.next().map_or_else(
+                    || ast::File {
+                        statements: Vec::new(),
                     },
-                    |pair| lower::Lower::new(file).file(pair),
+                    |pair| lower.file(pair),
                 );
-                return match lowered {
-                    Ok(ast) => Parsed {
-                        file: ast,
-                        errors,
-                        poisoned,
-                    },
-                    Err(e) => {
-                        errors.push(e);
-                        Parsed {
-                            file: ast::File {
-                                statements: Vec::new(),
-                            },
-                            errors,
-                            poisoned,
-                        }
-                    }
+                let (lowering, names) = lower.into_errors();
+                errors.extend(lowering);
+                errors.sort_by_key(|d| d.primary.span.start);
+                poisoned.extend(names);
+                return Parsed {
+                    file: ast,
+                    errors,
+                    poisoned,
                 };
             }
             Err(e) => {
@@ -163,6 +161,10 @@ pub fn parse_expr(file: FileId, text: &str) -> Result<ast::Expr, Diagnostic> {
 /// that line opens a body; the unclosed body when the error is at the end of the file.
 fn recovery_region(text: &str, position: usize) -> std::ops::Range<usize> {
     let position = position.min(text.len());
+    // A `}` that closes nothing: only it goes, not the line (which may close a body too).
+    if text[position..].starts_with('}') && brace_depth(&text[..position]) <= 0 {
+        return position..position + 1;
+    }
     let line_start = text[..position].rfind('\n').map_or(0, |i| i + 1);
     let rest_is_blank = text[position..].trim().is_empty();
     if rest_is_blank {
@@ -234,7 +236,7 @@ pub(super) fn code_chars(text: &str) -> impl Iterator<Item = (usize, char)> + '_
     })
 }
 
-fn brace_depth(text: &str) -> i32 {
+pub(super) fn brace_depth(text: &str) -> i32 {
     code_chars(text).fold(0, |d, (_, c)| match c {
         '{' => d + 1,
         '}' => d - 1,
@@ -258,7 +260,7 @@ pub(super) fn unclosed_brace(text: &str) -> Option<usize> {
 }
 
 /// Names a blanked region would have bound: `let x`, `proc x`, `block x`, `obstacle x`.
-fn bound_names(region: &str) -> Vec<String> {
+pub(super) fn bound_names(region: &str) -> Vec<String> {
     region
         .lines()
         .filter_map(|line| {
