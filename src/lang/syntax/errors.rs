@@ -420,8 +420,10 @@ fn non_ascii_word(line: &str) -> Option<(usize, &str)> {
 /// The number `text` ends with, if it ends with one.
 fn trailing_number(text: &str) -> Option<&str> {
     let start = text
-        .rfind(|c: char| !(c.is_ascii_digit() || c == '.'))
-        .map_or(0, |i| i + 1);
+        .char_indices()
+        .rev()
+        .find(|&(_, c)| !(c.is_ascii_digit() || c == '.'))
+        .map_or(0, |(i, c)| i + c.len_utf8());
     let number = &text[start..];
     (!number.is_empty() && number.starts_with(|c: char| c.is_ascii_digit())).then_some(number)
 }
