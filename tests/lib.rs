@@ -12,6 +12,7 @@
 
 mod cli_check;
 mod cli_kinematics;
+mod collision;
 mod common;
 mod corpus;
 mod euler;

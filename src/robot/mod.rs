@@ -21,6 +21,6 @@ pub use fk::LinkFrames;
 pub use ik::{BranchMiss, IkError, IkReport, IkSolution, IkSolutions, MAX_SOLUTIONS, ReachFailure};
 pub use jacobian::{DAMPING_THRESHOLD, DampedVelocities, MAX_DAMPING, Twist};
 pub use model::{
-    DOF, DhLink, JointLimits, Joints, LIMIT_TOLERANCE, MAX_FULL_TURN_JOINTS, Robot, RobotError,
-    SuctionCup,
+    CollisionModel, DOF, DhLink, JointLimits, Joints, LIMIT_TOLERANCE, LinkShape,
+    MAX_FULL_TURN_JOINTS, Robot, RobotError, SuctionCup,
 };

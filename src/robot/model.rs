@@ -79,6 +79,37 @@ pub struct SuctionCup {
     pub max_gap: f64,
 }
 
+/// A capsule around part of the arm: the segment from `a` to `b` (mm, in DH frame `frame`),
+/// thickened by `radius`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LinkShape {
+    /// What it is, for messages: `forearm`, `suction cup`.
+    pub name: &'static str,
+    /// The DH frame it moves with (0 is the base).
+    pub frame: usize,
+    /// One end of its axis, in that frame.
+    pub a: [f64; 3],
+    /// The other end.
+    pub b: [f64; 3],
+    /// Radius, mm: conservative, so the capsule contains the part.
+    pub radius: f64,
+}
+
+/// The arm's shape for collision checks: link capsules, which pairs of them can touch (links
+/// next to each other always do, at their joint, and are not listed), and which links a block
+/// held by the cup touches by design.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct CollisionModel {
+    /// The link capsules.
+    pub links: Vec<LinkShape>,
+    /// Index pairs into `links` checked against each other.
+    pub pairs: Vec<(usize, usize)>,
+    /// Links a carried block is not checked against (the cup it hangs from).
+    pub holds: Vec<usize>,
+    /// Radius of the stick from the flange to the tool point when a `tool` offset is set, mm.
+    pub tool_radius: f64,
+}
+
 /// A robot model cannot be built from these parameters.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 #[non_exhaustive]
@@ -132,6 +163,7 @@ pub struct Robot {
     limits: [JointLimits; DOF],
     tool: Isometry3<f64>,
     suction: SuctionCup,
+    collision: CollisionModel,
     /// `Rx(alpha_i)` for each link, cached for forward kinematics.
     pub(crate) twist: [UnitQuaternion<f64>; DOF],
     /// `(cos alpha_i, sin alpha_i)` for each link, cached for inverse kinematics.
@@ -166,6 +198,7 @@ impl Robot {
             limits,
             tool,
             suction,
+            collision: CollisionModel::default(),
             twist,
             alpha_cs,
             tool_is_identity: tool == Isometry3::identity(),
@@ -215,6 +248,19 @@ impl Robot {
     /// The suction cup's capture rule.
     pub fn suction(&self) -> &SuctionCup {
         &self.suction
+    }
+
+    /// The arm's shape for collision checks (empty unless set with
+    /// [`Robot::with_collision`]).
+    pub fn collision(&self) -> &CollisionModel {
+        &self.collision
+    }
+
+    /// The same robot with this collision model.
+    #[must_use]
+    pub fn with_collision(mut self, collision: CollisionModel) -> Robot {
+        self.collision = collision;
+        self
     }
 
     /// Whether every joint of `q` is within its position limits.
