@@ -201,6 +201,50 @@ fn branch_of_a_state_matches_the_label_ik_gives_it() {
 }
 
 #[test]
+fn ik_on_branch_agrees_with_the_full_solve_on_every_branch() {
+    // `ik_on_branch` solves only the branch asked for; the answer must be the one the full
+    // solve would pick, including on singular poses where two labels share a solution.
+    let robot = Robot::zju1();
+    let mut rng = ChaCha8Rng::seed_from_u64(21);
+    let mut poses: Vec<Joints> = (0..2000).map(|_| random_joints(&robot, &mut rng)).collect();
+    poses.extend([
+        Joints::zeros(),
+        j([30.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
+        j([10.0, 20.0, 30.0, 0.0, 0.0, 40.0]),
+    ]);
+    let mut answered = 0;
+    for q in &poses {
+        let pose = robot.fk(q);
+        let from = q + Joints::repeat(0.05);
+        let full = robot.ik(&pose).expect("reachable");
+        for branch in Branch::ALL {
+            let expected =
+                full.nearest_where(&robot, &from, |s| s.branch.matches(branch, s.singular));
+            match (robot.ik_on_branch(&pose, branch, &from), expected) {
+                (Ok(got), Some(want)) => {
+                    answered += 1;
+                    assert!(
+                        robot.joint_move_time(&from, &got.joints)
+                            <= robot.joint_move_time(&from, &want.joints) + 1e-9,
+                        "{q} on {branch}: {got:?} is farther than {want:?}"
+                    );
+                    let (mm, rad) = pose_error(&robot.fk(&got.joints), &pose);
+                    assert!(mm < MM && rad < RAD);
+                    let (label, singular) = robot.branch_of(&got.joints);
+                    assert!(
+                        label.matches(branch, singular),
+                        "{q}: {label} is not {branch}"
+                    );
+                }
+                (Err(_), None) => {}
+                (got, want) => panic!("{q} on {branch}: {got:?} but the full solve has {want:?}"),
+            }
+        }
+    }
+    assert!(answered > 4000, "{answered}");
+}
+
+#[test]
 fn the_lab_pose_is_right_up_noflip() {
     let robot = Robot::zju1();
     let a = pose_from_xyz_euler([370.0, -90.0, 115.0], [PI, 0.0, -FRAC_PI_2]);

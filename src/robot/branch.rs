@@ -89,6 +89,33 @@ impl Singularities {
 }
 
 impl Branch {
+    /// All eight branches.
+    pub const ALL: [Branch; 8] = {
+        let mut all = [Branch {
+            shoulder: Shoulder::Left,
+            elbow: Elbow::Up,
+            wrist: Wrist::NoFlip,
+        }; 8];
+        let mut k = 0;
+        while k < 8 {
+            all[k] = Branch {
+                shoulder: if k & 4 == 0 {
+                    Shoulder::Left
+                } else {
+                    Shoulder::Right
+                },
+                elbow: if k & 2 == 0 { Elbow::Up } else { Elbow::Down },
+                wrist: if k & 1 == 0 {
+                    Wrist::NoFlip
+                } else {
+                    Wrist::Flip
+                },
+            };
+            k += 1;
+        }
+        all
+    };
+
     /// Whether a solution with this branch and these singularities can be called `wanted`:
     /// on a singularity both labels of that part apply.
     pub fn matches(self, wanted: Branch, singular: Singularities) -> bool {

@@ -14,6 +14,12 @@ impl Robot {
     /// Files one branch in the report: every wrapped copy of its solution that lies within the
     /// joint limits, or the reason it has none.
     pub(super) fn accept(&self, report: &mut IkReport, candidate: Candidate) {
+        if report
+            .restrict
+            .is_some_and(|b| b.elbow != candidate.branch.elbow)
+        {
+            return;
+        }
         let theta = match candidate.theta {
             Ok(theta) => theta,
             Err((failure, by_mm)) => {

@@ -224,6 +224,8 @@ pub struct IkReport {
     pub solutions: IkSolutions,
     /// Branches without a solution, and why.
     pub misses: ArrayVec<(Branch, BranchMiss), 8>,
+    /// While solving: only this branch is wanted, the others are skipped.
+    restrict: Option<Branch>,
 }
 
 impl IkReport {
@@ -274,6 +276,16 @@ impl Robot {
         branch: Branch,
         from: &Joints,
     ) -> Result<IkSolution, IkError> {
+        // Solving only the branch asked for is several times faster; the full solve is only
+        // needed to explain why it has no solution.
+        let mut only = IkReport {
+            restrict: Some(branch),
+            ..IkReport::default()
+        };
+        self.fill_report(pose, from, &mut only)?;
+        if let Some(found) = only.solutions.nearest(self, from) {
+            return Ok(found);
+        }
         let solved = self.ik_report(pose, from)?;
         let on_branch = solved
             .solutions

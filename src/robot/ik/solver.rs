@@ -168,6 +168,9 @@ impl Robot {
         let delta_facing = ratio.atan2(gap);
 
         for (facing_sign, shoulder) in shoulders {
+            if report.restrict.is_some_and(|b| b.shoulder != shoulder) {
+                continue;
+            }
             let delta = if facing_sign > 0.0 {
                 delta_facing
             } else {
@@ -229,6 +232,9 @@ impl Robot {
 
         // The wrist with sin t5 >= 0 is `noflip` (on the ZJU-I: joint 5 within ±90 deg).
         for (wrist_sign, wrist) in [(1.0, Wrist::NoFlip), (-1.0, Wrist::Flip)] {
+            if report.restrict.is_some_and(|b| b.wrist != wrist) {
+                continue;
+            }
             let choice = WristChoice {
                 shoulder: shoulder.shoulder,
                 wrist,
