@@ -9,6 +9,8 @@ pub mod cli;
 pub mod diagnostic;
 pub mod geometry;
 pub mod lang;
+pub mod pipeline;
 pub mod plan;
 pub mod robot;
+pub mod verify;
 pub mod world;

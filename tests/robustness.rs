@@ -179,7 +179,13 @@ proptest! {
 fn non_ascii_right_after_a_failed_parse_is_an_error_not_a_crash() {
     // Found by `random_token_soup_never_panics`: the error wording looked for a number just
     // before the failure and sliced inside the two bytes of `ü`.
-    for text in ["wait # ü", "wait ü", "wait 3ü", "moveJ p(1ü 2)", "let ü = 1"] {
+    for text in [
+        "wait # ü",
+        "wait ü",
+        "wait 3ü",
+        "moveJ p(1ü 2)",
+        "let ü = 1",
+    ] {
         run(text);
     }
 }

@@ -70,6 +70,8 @@ pub enum Code {
     Duration,
     /// The arm would hit the table, an obstacle or itself.
     Collision,
+    /// A line that leaves its ideal path or changes IK branch.
+    Line,
     /// A name bound and never used.
     Unused,
     /// A name that hides a built-in function or a parameter.
@@ -103,6 +105,7 @@ impl Code {
             Code::Singularity => "arm::singularity",
             Code::Duration => "arm::duration",
             Code::Collision => "arm::collision",
+            Code::Line => "arm::line",
             Code::Unused => "arm::unused",
             Code::Shadow => "arm::shadow",
             Code::Io => "arm::io",

@@ -1,0 +1,421 @@
+//! Dense checks of a planned trajectory, part of `arm check`: the promise that a mission that
+//! passes will not hit a limit or a wall.
+//!
+//! 1. Every segment is sampled every [`SAMPLE_PERIOD`] (and at its ends): each joint's position,
+//!    velocity and acceleration against the arm's own limits (the worst excess per statement is
+//!    reported, with the time), and every `moveL` sample against its ideal pose (deviation and
+//!    orientation error) and its IK branch.
+//! 2. Collisions are probed by conservative advancement: after a probe finds clearance `c`, no
+//!    point of the arm can close it before `c / v` seconds, `v` bounding how fast any point moves
+//!    in that segment (its joints' peak speeds times their lever arms, doubled for two moving
+//!    links), so the next probe is that far on, and never more than [`SAMPLE_PERIOD`] once
+//!    within [`NEAR`] of contact. Blocks are picked up and set down as the course simulator
+//!    does ([`crate::world`]).
+
+pub mod collision;
+
+use collision::{HeldBlock, Nearest, Probe, World as Obstacles};
+use nalgebra::Isometry3;
+
+use crate::diagnostic::{Code, Diagnostic, Diagnostics};
+use crate::geometry::rad_to_deg;
+use crate::lang::mission::{InstructionKind, Mission};
+use crate::lang::value::short;
+use crate::plan::trajectory::{EventKind, Motion, Segment, Trajectory};
+use crate::robot::{DOF, Joints, Robot, Singularities};
+use crate::world::World;
+
+/// Sampling period of the dense checks, s.
+pub const SAMPLE_PERIOD: f64 = 1e-3;
+
+/// Within this clearance (mm) collision probes come every [`SAMPLE_PERIOD`].
+pub const NEAR: f64 = 2.0;
+
+/// Largest deviation of a `moveL` sample from its ideal pose, mm.
+pub const LINE_DEVIATION_MM: f64 = 0.01;
+/// Largest orientation error of a `moveL` sample, deg.
+pub const LINE_ORIENTATION_DEG: f64 = 0.01;
+
+/// Ratios above 1 by less than this are rounding, not an excess.
+const RATIO_SLACK: f64 = 1e-6;
+
+/// Peak joint velocity and acceleration of one segment, as fractions of the arm's limits.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Peaks {
+    /// Highest `|qd| / limit` over the joints and samples.
+    pub velocity: f64,
+    /// Highest `|qdd| / limit`.
+    pub acceleration: f64,
+}
+
+/// The nearest the arm came to anything.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Clearance {
+    /// Distance, mm.
+    pub mm: f64,
+    /// What came near what.
+    pub between: (String, String),
+    /// When, s.
+    pub time: f64,
+    /// The instruction running then.
+    pub instruction: usize,
+}
+
+/// What the dense checks found.
+#[derive(Clone, Debug, Default)]
+pub struct Report {
+    /// Limit excesses, line errors, collisions.
+    pub diagnostics: Diagnostics,
+    /// Per segment of the trajectory.
+    pub peaks: Vec<Peaks>,
+    /// Highest velocity ratio anywhere.
+    pub peak_velocity_ratio: f64,
+    /// Highest acceleration ratio anywhere.
+    pub peak_acceleration_ratio: f64,
+    /// The nearest approach (none when the scene has nothing to approach).
+    pub min_clearance: Option<Clearance>,
+    /// Largest deviation of a line sample from its ideal pose, mm.
+    pub max_line_deviation_mm: f64,
+    /// Largest orientation error of a line sample, deg.
+    pub max_line_orientation_error_deg: f64,
+    /// Samples taken in the limit pass.
+    pub samples: usize,
+    /// Collision probes made.
+    pub probes: usize,
+}
+
+/// A first contact: depth (mm), what touched, when (s).
+type Hit = (f64, (String, String), f64);
+
+/// The worst of something per instruction: `(amount, message, time)`.
+type Worst = Vec<Option<(f64, String, f64)>>;
+
+/// Runs the dense checks on `trajectory`, planned from `mission` for `robot`.
+pub fn verify(trajectory: &Trajectory, mission: &Mission, robot: &Robot) -> Report {
+    let n = mission.instructions.len();
+    let mut report = Report {
+        peaks: vec![Peaks::default(); trajectory.segments.len()],
+        ..Report::default()
+    };
+    let mut worst_limit: Worst = vec![None; n];
+    let mut worst_line: Worst = vec![None; n];
+    let mut speeds = vec![Joints::zeros(); trajectory.segments.len()];
+    for (k, seg) in trajectory.segments.iter().enumerate() {
+        let steps = (seg.duration / SAMPLE_PERIOD).ceil().max(0.0) as usize;
+        for i in 0..=steps {
+            let t = (i as f64 * SAMPLE_PERIOD).min(seg.duration);
+            let state = seg.sample(t);
+            report.samples += 1;
+            let time = seg.start + t;
+            limits(
+                robot,
+                &state.q,
+                &state.qd,
+                &state.qdd,
+                &mut report.peaks[k],
+                &mut worst_limit[seg.instruction],
+                time,
+            );
+            for (peak, qd) in speeds[k].iter_mut().zip(state.qd.iter()) {
+                *peak = peak.max(qd.abs());
+            }
+            if let Motion::Line(line) = &seg.motion {
+                let (u, _, _) = line.progress(t);
+                let path = line.path();
+                let ideal = path.pose_at(u);
+                let actual = path.robot().fk(&state.q);
+                let deviation = (actual.translation.vector - ideal.translation.vector).norm();
+                let rel = ideal.rotation.inverse() * actual.rotation;
+                let angle = rad_to_deg(2.0 * rel.imag().norm().atan2(rel.scalar().abs()));
+                report.max_line_deviation_mm = report.max_line_deviation_mm.max(deviation);
+                report.max_line_orientation_error_deg =
+                    report.max_line_orientation_error_deg.max(angle);
+                let excess = (deviation / LINE_DEVIATION_MM).max(angle / LINE_ORIENTATION_DEG);
+                if excess > 1.0 {
+                    note(&mut worst_line[seg.instruction], excess, time, || {
+                        format!(
+                            "the tool leaves the line by {} mm and {} deg",
+                            short(deviation),
+                            short(angle)
+                        )
+                    });
+                }
+                let (branch, singular) = robot.branch_of(&state.q);
+                if !path
+                    .branch()
+                    .compatible(Singularities::default(), branch, singular)
+                {
+                    note(
+                        &mut worst_line[seg.instruction],
+                        f64::INFINITY,
+                        time,
+                        || {
+                            format!(
+                                "the line changes IK branch to {branch} (it started on {})",
+                                path.branch()
+                            )
+                        },
+                    );
+                }
+            }
+        }
+        report.peak_velocity_ratio = report.peak_velocity_ratio.max(report.peaks[k].velocity);
+        report.peak_acceleration_ratio = report
+            .peak_acceleration_ratio
+            .max(report.peaks[k].acceleration);
+    }
+    for (i, worst) in worst_limit.into_iter().enumerate() {
+        if let Some((_, message, time)) = worst {
+            report.diagnostics.push(at(
+                mission,
+                i,
+                Code::Limit,
+                format!("{message} at t = {time:.3} s"),
+                "within this motion".to_string(),
+                "this is a planner fault the check caught: please report the script".to_string(),
+            ));
+        }
+    }
+    for (i, worst) in worst_line.into_iter().enumerate() {
+        if let Some((_, message, time)) = worst {
+            report.diagnostics.push(at(
+                mission,
+                i,
+                Code::Line,
+                format!("{message} at t = {time:.3} s"),
+                "along this line".to_string(),
+                "move the line away from singularities and joint limits, or use `moveJ`"
+                    .to_string(),
+            ));
+        }
+    }
+    collisions(trajectory, mission, robot, &speeds, &mut report);
+    report
+}
+
+/// Checks one sample against the arm's hard limits.
+fn limits(
+    robot: &Robot,
+    q: &Joints,
+    qd: &Joints,
+    qdd: &Joints,
+    peaks: &mut Peaks,
+    worst: &mut Option<(f64, String, f64)>,
+    time: f64,
+) {
+    for (j, l) in robot.limits().iter().enumerate() {
+        let v = qd[j].abs() / l.max_velocity;
+        let a = qdd[j].abs() / l.max_acceleration;
+        peaks.velocity = peaks.velocity.max(v);
+        peaks.acceleration = peaks.acceleration.max(a);
+        let excess = l.excess(q[j]);
+        if excess > crate::robot::LIMIT_TOLERANCE {
+            note(worst, 1.0 + excess, time, || {
+                format!(
+                    "joint {} reaches {} deg; its limit is {} deg",
+                    j + 1,
+                    short(rad_to_deg(q[j])),
+                    short(rad_to_deg(l.nearest_limit(q[j])))
+                )
+            });
+        }
+        if v > 1.0 + RATIO_SLACK {
+            note(worst, v, time, || {
+                format!(
+                    "joint {} reaches {} deg/s; its limit is {} deg/s",
+                    j + 1,
+                    short(rad_to_deg(qd[j].abs())),
+                    short(rad_to_deg(l.max_velocity))
+                )
+            });
+        }
+        if a > 1.0 + RATIO_SLACK {
+            note(worst, a, time, || {
+                format!(
+                    "joint {} reaches {} deg/s^2; its limit is {} deg/s^2",
+                    j + 1,
+                    short(rad_to_deg(qdd[j].abs())),
+                    short(rad_to_deg(l.max_acceleration))
+                )
+            });
+        }
+    }
+}
+
+/// Keeps the worst finding.
+fn note(
+    worst: &mut Option<(f64, String, f64)>,
+    amount: f64,
+    time: f64,
+    message: impl FnOnce() -> String,
+) {
+    if worst.as_ref().is_none_or(|(w, _, _)| amount > *w) {
+        *worst = Some((amount, message(), time));
+    }
+}
+
+/// A diagnostic at instruction `i`'s statement.
+fn at(
+    mission: &Mission,
+    i: usize,
+    code: Code,
+    message: String,
+    label: String,
+    help: String,
+) -> Diagnostic {
+    let instruction = &mission.instructions[i];
+    Diagnostic::error(code, instruction.span, message)
+        .label(label)
+        .help(help)
+        .called_from(&instruction.calls)
+}
+
+/// How far from joint `i`'s axis any part of the arm beyond it can be (mm), counting the
+/// links, a tool offset and a carried block: the lever arm for bounding point speeds.
+fn lever_arms(robot: &Robot, tool: &Isometry3<f64>, block: f64) -> [f64; DOF] {
+    let dh = robot.dh();
+    let widest = robot
+        .collision()
+        .links
+        .iter()
+        .map(|l| l.radius)
+        .fold(0.0, f64::max);
+    let extra = tool.translation.vector.norm() + block + widest;
+    std::array::from_fn(|i| {
+        dh[i].a.abs()
+            + dh[i + 1..]
+                .iter()
+                .map(|l| l.a.abs() + l.d.abs())
+                .sum::<f64>()
+            + extra
+    })
+}
+
+/// The collision pass.
+fn collisions(
+    trajectory: &Trajectory,
+    mission: &Mission,
+    robot: &Robot,
+    speeds: &[Joints],
+    report: &mut Report,
+) {
+    if robot.collision().links.is_empty() {
+        return;
+    }
+    let obstacles = Obstacles::new(robot, &mission.scene);
+    let mut world = World::new(&mission.scene);
+    let mut tool = Isometry3::identity();
+    let mut first_hit: Vec<Option<Hit>> = vec![None; mission.instructions.len()];
+    let largest_block = mission
+        .scene
+        .blocks
+        .iter()
+        .map(|b| b.size.norm())
+        .fold(0.0, f64::max);
+    for (k, seg) in trajectory.segments.iter().enumerate() {
+        if let InstructionKind::Move(mv) = &mission.instructions[seg.instruction].kind {
+            tool = mv.tool;
+        }
+        if let Some(event) = event_of(seg, trajectory) {
+            let flange = robot.flange(&seg.sample(0.0).q);
+            match event {
+                EventKind::Suction(true) => {
+                    let _ = world.suction_on(&flange, robot.suction());
+                }
+                EventKind::Suction(false) => {
+                    let _ = world.suction_off(&flange);
+                }
+                EventKind::Log(_) => {}
+            }
+            continue;
+        }
+        let arms = lever_arms(robot, &tool, largest_block);
+        // Two moving parts can close on each other at the sum of their speeds.
+        let bound = 2.0 * (0..DOF).map(|j| speeds[k][j] * arms[j]).sum::<f64>() * 1.05;
+        let mut t = 0.0;
+        loop {
+            let q = seg.sample(t).q;
+            let flange = robot.flange(&q);
+            world.carry(&flange);
+            let held = world.held.map(|h| HeldBlock {
+                name: world.blocks[h.block].name.clone(),
+                pose: world.blocks[h.block].pose,
+                size: world.blocks[h.block].size,
+            });
+            let probe: Probe = obstacles.probe(&q, &tool, held.as_ref());
+            report.probes += 1;
+            let time = seg.start + t;
+            if let Some(Nearest { distance, between }) = probe.nearest.clone() {
+                if report
+                    .min_clearance
+                    .as_ref()
+                    .is_none_or(|c| distance < c.mm)
+                {
+                    report.min_clearance = Some(Clearance {
+                        mm: distance,
+                        between,
+                        time,
+                        instruction: seg.instruction,
+                    });
+                }
+            }
+            if let Some((depth, between)) = probe.hits.into_iter().next() {
+                if first_hit[seg.instruction].is_none() {
+                    first_hit[seg.instruction] = Some((depth, between, time));
+                }
+            }
+            if t >= seg.duration {
+                break;
+            }
+            let clearance = probe.nearest.map_or(f64::INFINITY, |n| n.distance);
+            let step = if bound > 0.0 {
+                ((clearance - NEAR) / bound).max(SAMPLE_PERIOD)
+            } else {
+                f64::INFINITY
+            };
+            t = (t + step).min(seg.duration);
+        }
+    }
+    for (i, hit) in first_hit.into_iter().enumerate() {
+        if let Some((depth, (a, b), time)) = hit {
+            let how = if depth > 0.0 {
+                format!(", {} mm deep", short(depth))
+            } else {
+                String::new()
+            };
+            report.diagnostics.push(at(
+                mission,
+                i,
+                Code::Collision,
+                format!("the {a} hits the {b} at t = {time:.3} s{how}"),
+                "during this motion".to_string(),
+                "move the target, pass round with `via` points, or raise the path".to_string(),
+            ));
+        }
+    }
+}
+
+/// The event a zero-duration segment stands for.
+fn event_of<'t>(seg: &Segment, trajectory: &'t Trajectory) -> Option<&'t EventKind> {
+    if seg.duration > 0.0 {
+        return None;
+    }
+    trajectory
+        .events
+        .iter()
+        .find(|e| e.instruction == seg.instruction && (e.time - seg.start).abs() < 1e-12)
+        .map(|e| &e.kind)
+}
+
+/// A bound on how fast any point of the arm (with this tool and a block of this diagonal) can
+/// move when each joint moves at most at `qd_peak`, mm/s: the bound conservative advancement
+/// relies on.
+pub fn point_speed_bound(
+    robot: &Robot,
+    qd_peak: &Joints,
+    tool: &Isometry3<f64>,
+    block: f64,
+) -> f64 {
+    let arms = lever_arms(robot, tool, block);
+    (0..DOF).map(|j| qd_peak[j].abs() * arms[j]).sum::<f64>()
+}
