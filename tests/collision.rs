@@ -1,8 +1,10 @@
 //! The collision model of the ZJU-I and the collision part of the dense check.
 
-use armscript::geometry::segment_distance;
 use armscript::robot::{Joints, Robot};
 use nalgebra::{Point3, Vector3};
+use parry3d_f64::math::{Pose, Vector};
+use parry3d_f64::query::details::distance_segment_segment;
+use parry3d_f64::shape::Segment;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
@@ -21,7 +23,13 @@ fn capsule_gap(robot: &Robot, q: &Joints, i: usize, j: usize) -> f64 {
     };
     let (a, b) = ends(i);
     let (c, d) = ends(j);
-    segment_distance(&a, &b, &c, &d) - links[i].radius - links[j].radius
+    let v = |p: Vector3<f64>| Vector::new(p.x, p.y, p.z);
+    let gap = distance_segment_segment(
+        &Pose::IDENTITY,
+        &Segment::new(v(a), v(b)),
+        &Segment::new(v(c), v(d)),
+    );
+    gap - links[i].radius - links[j].radius
 }
 
 #[test]

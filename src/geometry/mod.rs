@@ -5,11 +5,9 @@
 
 mod angle;
 mod euler;
-mod segment;
 
 pub use angle::{deg, rad_to_deg, wrap_to_pi};
 pub use euler::{EulerXyz, euler_xyz, pose_from_xyz_euler, rotation_from_euler_xyz};
-pub use segment::segment_distance;
 
 /// A rigid transform in the base frame: translation in mm, rotation as a unit quaternion.
 pub type Pose = nalgebra::Isometry3<f64>;

@@ -1,9 +1,10 @@
 //! Distances between the arm (link capsules, a tool stick, a carried block) and the table, the
 //! scene's obstacles and itself.
 //!
-//! Capsule against capsule is the distance of their segments less the radii, and anything
-//! against the table is its lowest point's height: both exact in closed form. Pairs with a box
-//! in them (the carried block, obstacles) go to parry3d.
+//! Capsule against capsule is the distance of their segments less the radii (parry3d's
+//! closed-form segment query, far faster than its general GJK), and anything against the table
+//! is its lowest point's height above it, exact for a half-space. Pairs with a box in them (the
+//! carried block, obstacles) go to parry3d's general queries.
 //!
 //! Every shape gets a bounding sphere; a pair is only measured exactly when its lower bound
 //! (centre distance minus radii) could beat the nearest pair found so far, so the minimum over
@@ -12,9 +13,9 @@
 use nalgebra::{Isometry3, Point3, Vector3};
 use parry3d_f64::math::{Pose as PPose, Rotation, Vector};
 use parry3d_f64::query;
-use parry3d_f64::shape::{Capsule, Cuboid, Shape};
+use parry3d_f64::shape::{Capsule, Cuboid, Segment, Shape};
 
-use crate::geometry::{Pose, segment_distance};
+use crate::geometry::Pose;
 use crate::lang::mission::Scene;
 use crate::robot::{DOF, Joints, Robot};
 
@@ -164,7 +165,11 @@ impl Placed {
             },
         ) = (&self.geometry, &other.geometry)
         {
-            return segment_distance(a, b, c, d) - radius - r;
+            let one = Segment::new(to_vector(a), to_vector(b));
+            let two = Segment::new(to_vector(c), to_vector(d));
+            return query::details::distance_segment_segment(&PPose::IDENTITY, &one, &two)
+                - radius
+                - r;
         }
         let (p1, s1) = self.parry();
         let (p2, s2) = other.parry();
