@@ -191,9 +191,10 @@ impl LinePath {
 
     /// `q'` and `q''` at joint state `q`.
     fn rates(&self, q: &Joints) -> Option<(Joints, Joints)> {
-        let lu = self.robot.jacobian(q).lu();
+        let frames = self.robot.link_frames(q);
+        let lu = frames.jacobian().lu();
         let dq = lu.solve(&self.twist)?;
-        let ddq = lu.solve(&-(self.robot.jacobian_derivative(q, &dq) * dq))?;
+        let ddq = lu.solve(&-(frames.jacobian_derivative(&dq) * dq))?;
         Some((dq, ddq))
     }
 

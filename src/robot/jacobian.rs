@@ -3,6 +3,7 @@
 
 use nalgebra::{Matrix6, SVD, Vector3, Vector6};
 
+use super::fk::LinkFrames;
 use super::model::{DOF, Joints, Robot};
 
 /// A Cartesian velocity of the tool point in the base frame: `[vx, vy, vz]` in mm/s, then
@@ -30,18 +31,7 @@ impl Robot {
     /// velocity (rad/s) to the tool's linear velocity (mm/s, rows 0-2) and angular velocity
     /// (rad/s, rows 3-5).
     pub fn jacobian(&self, q: &Joints) -> Matrix6<f64> {
-        let frames = self.link_frames(q);
-        let tip = frames.tool.translation.vector;
-        let mut j = Matrix6::zeros();
-        for i in 0..DOF {
-            let frame = &frames.frames[i];
-            let axis = frame.rotation * Vector3::z();
-            let lever = tip - frame.translation.vector;
-            j.fixed_view_mut::<3, 1>(0, i)
-                .copy_from(&axis.cross(&lever));
-            j.fixed_view_mut::<3, 1>(3, i).copy_from(&axis);
-        }
-        j
+        self.link_frames(q).jacobian()
     }
 
     /// The time derivative of the Jacobian at `q` moving with joint velocities `qd`:
@@ -49,32 +39,7 @@ impl Robot {
     /// (`J q' = T`) has `q'' = -J^-1 J-dot(q, q') q'`, which is how lines get their joint
     /// accelerations without finite differences.
     pub fn jacobian_derivative(&self, q: &Joints, qd: &Joints) -> Matrix6<f64> {
-        let frames = self.link_frames(q);
-        let tip = frames.tool.translation.vector;
-        let axes: [Vector3<f64>; DOF] =
-            std::array::from_fn(|i| frames.frames[i].rotation * Vector3::z());
-        let origins: [Vector3<f64>; DOF] =
-            std::array::from_fn(|i| frames.frames[i].translation.vector);
-        let tip_velocity = (0..DOF).fold(Vector3::zeros(), |v, i| {
-            v + axes[i].cross(&(tip - origins[i])) * qd[i]
-        });
-        let mut jd = Matrix6::zeros();
-        for j in 0..DOF {
-            // Angular velocity of the frame carrying axis j, and the velocity of its origin.
-            let (omega, origin_velocity) =
-                (0..j).fold((Vector3::zeros(), Vector3::zeros()), |(w, v), i| {
-                    (
-                        w + axes[i] * qd[i],
-                        v + axes[i].cross(&(origins[j] - origins[i])) * qd[i],
-                    )
-                });
-            let axis_rate = omega.cross(&axes[j]);
-            let linear = axis_rate.cross(&(tip - origins[j]))
-                + axes[j].cross(&(tip_velocity - origin_velocity));
-            jd.fixed_view_mut::<3, 1>(0, j).copy_from(&linear);
-            jd.fixed_view_mut::<3, 1>(3, j).copy_from(&axis_rate);
-        }
-        jd
+        self.link_frames(q).jacobian_derivative(qd)
     }
 
     /// The characteristic length (mm) that makes the Jacobian dimensionless: the two long links,
@@ -136,5 +101,52 @@ impl Robot {
             j.row_mut(k).unscale_mut(scale);
         }
         j
+    }
+}
+
+impl LinkFrames {
+    /// The geometric Jacobian of these frames (see [`Robot::jacobian`]), for callers that
+    /// already have them.
+    pub fn jacobian(&self) -> Matrix6<f64> {
+        let tip = self.tool.translation.vector;
+        let mut j = Matrix6::zeros();
+        for i in 0..DOF {
+            let frame = &self.frames[i];
+            let axis = frame.rotation * Vector3::z();
+            let lever = tip - frame.translation.vector;
+            j.fixed_view_mut::<3, 1>(0, i)
+                .copy_from(&axis.cross(&lever));
+            j.fixed_view_mut::<3, 1>(3, i).copy_from(&axis);
+        }
+        j
+    }
+
+    /// The Jacobian's time derivative moving with `qd` (see [`Robot::jacobian_derivative`]).
+    pub fn jacobian_derivative(&self, qd: &Joints) -> Matrix6<f64> {
+        let tip = self.tool.translation.vector;
+        let axes: [Vector3<f64>; DOF] =
+            std::array::from_fn(|i| self.frames[i].rotation * Vector3::z());
+        let origins: [Vector3<f64>; DOF] =
+            std::array::from_fn(|i| self.frames[i].translation.vector);
+        let tip_velocity = (0..DOF).fold(Vector3::zeros(), |v, i| {
+            v + axes[i].cross(&(tip - origins[i])) * qd[i]
+        });
+        let mut jd = Matrix6::zeros();
+        for j in 0..DOF {
+            // Angular velocity of the frame carrying axis j, and the velocity of its origin.
+            let (omega, origin_velocity) =
+                (0..j).fold((Vector3::zeros(), Vector3::zeros()), |(w, v), i| {
+                    (
+                        w + axes[i] * qd[i],
+                        v + axes[i].cross(&(origins[j] - origins[i])) * qd[i],
+                    )
+                });
+            let axis_rate = omega.cross(&axes[j]);
+            let linear = axis_rate.cross(&(tip - origins[j]))
+                + axes[j].cross(&(tip_velocity - origin_velocity));
+            jd.fixed_view_mut::<3, 1>(0, j).copy_from(&linear);
+            jd.fixed_view_mut::<3, 1>(3, j).copy_from(&axis_rate);
+        }
+        jd
     }
 }

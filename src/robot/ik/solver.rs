@@ -11,6 +11,7 @@ use nalgebra::{Isometry3, Matrix3, Vector3};
 use super::{IkReport, ReachFailure};
 use crate::geometry::wrap_to_pi;
 use crate::robot::branch::{Branch, Elbow, Shoulder, Singularities, Wrist};
+use crate::robot::fk::LinkFrames;
 use crate::robot::model::{DOF, Joints, Robot};
 
 /// Below this, the shoulder or elbow half-gap (a sine) is snapped to zero: the two branches are
@@ -460,9 +461,14 @@ impl Robot {
     /// The branch a joint state lies on, labelled as [`Robot::ik`] labels its solutions, and
     /// the singularities it lies on (where the neighbouring branch's label also applies).
     pub fn branch_of(&self, q: &Joints) -> (Branch, Singularities) {
+        self.branch_of_frames(q, &self.link_frames(q))
+    }
+
+    /// [`Robot::branch_of`] for a caller that already has the link frames of `q`.
+    pub fn branch_of_frames(&self, q: &Joints, frames: &LinkFrames) -> (Branch, Singularities) {
         let dh = self.dh();
         let st = self.structure;
-        let frames = self.link_frames(q).frames;
+        let frames = &frames.frames;
         let p5 = frames[5].translation.vector;
         let x1 = frames[1].rotation * Vector3::x();
         let r = (p5.x * p5.x + p5.y * p5.y).sqrt();
