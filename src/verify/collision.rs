@@ -1,25 +1,30 @@
 //! Distances between the arm (link capsules, a tool stick, a carried block) and the table, the
-//! scene's obstacles and itself.
+//! scene's obstacles, the blocks standing in it, and itself.
 //!
 //! Capsule against capsule is the distance of their segments less the radii (parry3d's
 //! closed-form segment query, far faster than its general GJK), and anything against the table
-//! is its lowest point's height above it, exact for a half-space. Pairs with a box in them (the
-//! carried block, obstacles) go to parry3d's general queries.
+//! is its lowest point's height above it, exact for a half-space. Pairs with a box in them
+//! (blocks, obstacles) go to parry3d's general queries.
 //!
-//! Every shape gets a bounding sphere; a pair is only measured exactly when its lower bound
-//! (centre distance minus radii) could beat the nearest pair found so far, so the minimum over
-//! all pairs is exact while far pairs cost almost nothing.
+//! Some contact is the task itself: the carried block set down on the table or on another
+//! block, the cup pressed onto a block to take it. Those pairs may touch, up to a small depth,
+//! and do not count towards the clearance; every other pair is a collision when it touches.
+//!
+//! Every shape gets a bounding sphere and box; a pair is only measured exactly when their lower
+//! bound on its distance could matter, so the minimum over all pairs is exact while far pairs
+//! cost almost nothing.
 
 use nalgebra::{Isometry3, Point3, Vector3};
 use parry3d_f64::math::{Pose as PPose, Rotation, Vector};
 use parry3d_f64::query;
 use parry3d_f64::shape::{Capsule, Cuboid, Segment, Shape};
 
-use crate::geometry::Pose;
 use crate::lang::mission::Scene;
 use crate::robot::{DOF, Joints, Robot};
+use crate::world::BlockState;
 
-/// A carried block may sink this far into the table (mm) and still only rest on it.
+/// A carried block may sink this far (mm) into the table or the block it is set on and still
+/// only rest on it.
 pub const RESTING_TOLERANCE: f64 = 0.5;
 
 /// What can be hit.
@@ -29,12 +34,14 @@ enum Thing {
     Link(usize),
     /// The stick from the flange to a `tool` point.
     Tool,
-    /// The block in the cup.
-    Block,
+    /// Block `k` of the world, in the cup.
+    Held(usize),
     /// The table.
     Table,
     /// Scene obstacle `k`.
     Obstacle(usize),
+    /// Block `k` of the world, standing.
+    Block(usize),
 }
 
 /// One pair to measure.
@@ -51,23 +58,15 @@ pub struct Nearest {
 }
 
 /// The result of probing one joint state.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct Probe {
-    /// The nearest counted pair (the carried block resting on the table does not count).
-    pub nearest: Option<Nearest>,
-    /// Pairs in contact or overlapping: `(depth mm, between)`.
-    pub hits: Vec<(f64, (String, String))>,
-}
-
-/// The block in the cup, for probing.
 #[derive(Clone, Debug, PartialEq)]
-pub struct HeldBlock {
-    /// Its name.
-    pub name: String,
-    /// Pose of its bottom-face centre.
-    pub pose: Pose,
-    /// Full extents, mm.
-    pub size: Vector3<f64>,
+pub struct Probe {
+    /// The nearest pair that must not touch (intended contacts do not count).
+    pub nearest: Option<Nearest>,
+    /// How far the arm is from any hit, mm: the nearest pair's distance, or an intended contact's
+    /// distance plus the depth it may reach. What conservative advancement steps by.
+    pub margin: f64,
+    /// Pairs touching where they must not: `(depth mm, between)`.
+    pub hits: Vec<(f64, (String, String))>,
 }
 
 /// The fixed world and the arm's shapes, ready for probing.
@@ -83,11 +82,10 @@ struct Obstacle {
     name: String,
     pose: PPose,
     cuboid: Cuboid,
-    centre: Vector3<f64>,
-    radius: f64,
+    bounds: Bounds,
 }
 
-/// The shape of a moving part, placed in the world.
+/// The shape of a part, placed in the world.
 enum Geometry {
     /// A segment swept by a sphere: links and the tool stick.
     Capsule {
@@ -95,7 +93,7 @@ enum Geometry {
         b: Vector3<f64>,
         radius: f64,
     },
-    /// A box: the carried block.
+    /// A box: a block.
     Cuboid {
         pose: PPose,
         cuboid: Cuboid,
@@ -104,12 +102,77 @@ enum Geometry {
     },
 }
 
-/// A moving part with its bounding sphere.
+/// A part with its bounds.
 struct Placed {
     thing: Thing,
     geometry: Geometry,
+    bounds: Bounds,
+}
+
+/// A bounding sphere and an axis-aligned bounding box: cheap lower bounds on distances.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Bounds {
     centre: Vector3<f64>,
     radius: f64,
+    lo: Vector3<f64>,
+    hi: Vector3<f64>,
+}
+
+impl Bounds {
+    /// The bounds of `points` thickened by `radius`.
+    fn of(points: &[Vector3<f64>], radius: f64) -> Bounds {
+        let mut lo = Vector3::repeat(f64::INFINITY);
+        let mut hi = Vector3::repeat(f64::NEG_INFINITY);
+        for p in points {
+            lo = lo.inf(p);
+            hi = hi.sup(p);
+        }
+        let centre = (lo + hi) / 2.0;
+        let spread = points
+            .iter()
+            .map(|p| (p - centre).norm())
+            .fold(0.0, f64::max);
+        Bounds {
+            centre,
+            radius: spread + radius,
+            lo: lo.add_scalar(-radius),
+            hi: hi.add_scalar(radius),
+        }
+    }
+
+    /// A lower bound on the signed distance between anything inside `self` and anything
+    /// inside `other`: the better of the spheres' and the boxes' bounds. Overlapping boxes
+    /// bound the penetration by their smallest overlap, the shift along that axis that
+    /// separates them.
+    fn gap(&self, other: &Bounds) -> f64 {
+        let spheres = (self.centre - other.centre).norm() - self.radius - other.radius;
+        let apart = (other.lo - self.hi).sup(&(self.lo - other.hi));
+        let boxes = if apart.iter().any(|&d| d > 0.0) {
+            apart.sup(&Vector3::zeros()).norm()
+        } else {
+            apart.max()
+        };
+        spheres.max(boxes)
+    }
+}
+
+/// How a pair may touch.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Rule {
+    /// Not at all: touching is a collision, and the distance is clearance.
+    Apart,
+    /// By design, up to this depth (mm); not counted as clearance.
+    Rests(f64),
+}
+
+impl Rule {
+    /// How much overlap is allowed, mm.
+    fn allowance(self) -> f64 {
+        match self {
+            Rule::Apart => 0.0,
+            Rule::Rests(depth) => depth,
+        }
+    }
 }
 
 fn to_parry(p: &Isometry3<f64>) -> PPose {
@@ -129,9 +192,28 @@ impl Placed {
     fn capsule(thing: Thing, a: Vector3<f64>, b: Vector3<f64>, radius: f64) -> Placed {
         Placed {
             thing,
-            centre: (a + b) / 2.0,
-            radius: (a - b).norm() / 2.0 + radius,
+            bounds: Bounds::of(&[a, b], radius),
             geometry: Geometry::Capsule { a, b, radius },
+        }
+    }
+
+    fn block(thing: Thing, block: &BlockState) -> Placed {
+        let half = block.size / 2.0;
+        let centre_pose = block.pose * Isometry3::translation(0.0, 0.0, half.z);
+        let corners: [Vector3<f64>; 8] = std::array::from_fn(|i| {
+            let sign = |bit: usize| if i & bit == 0 { -1.0 } else { 1.0 };
+            let corner = Point3::new(sign(1) * half.x, sign(2) * half.y, sign(4) * half.z);
+            (centre_pose * corner).coords
+        });
+        let bounds = Bounds::of(&corners, 0.0);
+        Placed {
+            thing,
+            geometry: Geometry::Cuboid {
+                pose: to_parry(&centre_pose),
+                cuboid: Cuboid::new(to_vector(&half)),
+                bottom: bounds.lo.z,
+            },
+            bounds,
         }
     }
 
@@ -154,7 +236,7 @@ impl Placed {
         }
     }
 
-    /// Signed distance to another moving part.
+    /// Signed distance to another part.
     fn distance_to(&self, other: &Placed) -> f64 {
         if let (
             Geometry::Capsule { a, b, radius },
@@ -189,8 +271,7 @@ impl World {
                     name: o.name.clone(),
                     pose: PPose::from_translation(to_vector(&o.centre)),
                     cuboid: Cuboid::new(to_vector(&half)),
-                    centre: o.centre,
-                    radius: half.norm(),
+                    bounds: Bounds::of(&[o.centre - half, o.centre + half], 0.0),
                 }
             })
             .collect();
@@ -201,8 +282,13 @@ impl World {
         }
     }
 
-    /// The moving parts at `q`.
-    fn place(&self, q: &Joints, tool: &Isometry3<f64>, block: Option<&HeldBlock>) -> Vec<Placed> {
+    /// The arm's parts at `q`, and the block it holds.
+    fn place(
+        &self,
+        q: &Joints,
+        tool: &Isometry3<f64>,
+        held: Option<(usize, &BlockState)>,
+    ) -> Vec<Placed> {
         let frames = self.robot.link_frames(q).frames;
         let model = self.robot.collision();
         let mut moving: Vec<Placed> = Vec::with_capacity(model.links.len() + 2);
@@ -219,8 +305,11 @@ impl World {
         }
         let flange = frames[DOF];
         let reach = tool.translation.vector;
-        if reach.norm() > 1e-9 && model.tool_radius > 0.0 {
-            let tip = flange * Point3::from(reach);
+        let length = reach.norm();
+        if length > model.tool_radius && model.tool_radius > 0.0 {
+            // The capsule's cap ends at the tool point, as a pen's tip does.
+            let end = reach * (1.0 - model.tool_radius / length);
+            let tip = flange * Point3::from(end);
             moving.push(Placed::capsule(
                 Thing::Tool,
                 flange.translation.vector,
@@ -228,97 +317,114 @@ impl World {
                 model.tool_radius,
             ));
         }
-        if let Some(b) = block {
-            let half = b.size / 2.0;
-            let centre_pose = b.pose * Isometry3::translation(0.0, 0.0, half.z);
-            let bottom = (0..8)
-                .map(|i| {
-                    let sign = |bit: usize| if i & bit == 0 { -1.0 } else { 1.0 };
-                    let corner = Point3::new(sign(1) * half.x, sign(2) * half.y, sign(4) * half.z);
-                    (centre_pose * corner).z
-                })
-                .fold(f64::INFINITY, f64::min);
-            moving.push(Placed {
-                thing: Thing::Block,
-                geometry: Geometry::Cuboid {
-                    pose: to_parry(&centre_pose),
-                    cuboid: Cuboid::new(to_vector(&half)),
-                    bottom,
-                },
-                centre: centre_pose.translation.vector,
-                radius: half.norm(),
-            });
+        if let Some((k, b)) = held {
+            moving.push(Placed::block(Thing::Held(k), b));
         }
         moving
     }
 
-    /// Probes the arm at `q` with `tool` (the `tool` setting) and an optional held block.
-    pub fn probe(&self, q: &Joints, tool: &Isometry3<f64>, block: Option<&HeldBlock>) -> Probe {
+    /// Probes the arm at `q` with `tool` (the `tool` setting) among `blocks`, of which the cup
+    /// holds the one at index `held`.
+    pub fn probe(
+        &self,
+        q: &Joints,
+        tool: &Isometry3<f64>,
+        blocks: &[BlockState],
+        held: Option<usize>,
+    ) -> Probe {
         let model = self.robot.collision();
-        let moving = self.place(q, tool, block);
-        let mut pairs: Vec<(f64, Pair, usize, Option<usize>)> = Vec::new();
+        let moving = self.place(q, tool, held.and_then(|k| Some((k, blocks.get(k)?))));
+        let standing: Vec<Placed> = blocks
+            .iter()
+            .enumerate()
+            .filter(|(k, _)| Some(*k) != held)
+            .map(|(k, b)| Placed::block(Thing::Block(k), b))
+            .collect();
+        // (lower bound on the distance, pair, the moving part, the other moving part or block).
+        let mut pairs: Vec<(f64, Pair, usize, Other)> = Vec::new();
         for (i, m) in moving.iter().enumerate() {
-            // Parts fixed to the base stand on the table.
+            // Parts fixed to the base stand on the table, away from where blocks are worked.
             let fixed = matches!(m.thing, Thing::Link(k) if model.links[k].frame == 0);
             if fixed {
                 continue;
             }
             if let Some(z) = self.table {
                 pairs.push((
-                    m.centre.z - m.radius - z,
+                    m.bounds.lo.z - z,
                     Pair(m.thing, Thing::Table),
                     i,
-                    None,
+                    Other::World,
                 ));
             }
             for (k, o) in self.obstacles.iter().enumerate() {
-                let bound = (m.centre - o.centre).norm() - m.radius - o.radius;
-                pairs.push((bound, Pair(m.thing, Thing::Obstacle(k)), i, None));
+                let bound = m.bounds.gap(&o.bounds);
+                pairs.push((bound, Pair(m.thing, Thing::Obstacle(k)), i, Other::World));
+            }
+            for (k, b) in standing.iter().enumerate() {
+                let bound = m.bounds.gap(&b.bounds);
+                pairs.push((bound, Pair(m.thing, b.thing), i, Other::Block(k)));
             }
         }
         for (i, a) in moving.iter().enumerate() {
             for (j, b) in moving.iter().enumerate().skip(i + 1) {
                 if self.may_touch(a.thing, b.thing) {
-                    let bound = (a.centre - b.centre).norm() - a.radius - b.radius;
-                    pairs.push((bound, Pair(a.thing, b.thing), i, Some(j)));
+                    let bound = a.bounds.gap(&b.bounds);
+                    pairs.push((bound, Pair(a.thing, b.thing), i, Other::Moving(j)));
                 }
             }
         }
-        pairs.sort_by(|x, y| x.0.total_cmp(&y.0));
-        let mut probe = Probe::default();
-        let mut best = f64::INFINITY;
-        for (bound, pair, i, j) in pairs {
-            let resting = pair == Pair(Thing::Block, Thing::Table);
-            if bound > best && !(resting && bound <= RESTING_TOLERANCE) && bound > 0.0 {
+        let mut pairs: Vec<(f64, f64, Pair, usize, Other, Rule)> = pairs
+            .into_iter()
+            .map(|(bound, pair, i, other)| {
+                let rule = self.rule(pair);
+                (bound + rule.allowance(), bound, pair, i, other, rule)
+            })
+            .collect();
+        // Nearest to a hit first, so that the margin drops early and prunes the rest.
+        pairs.sort_unstable_by(|x, y| x.0.total_cmp(&y.0));
+        let mut probe = Probe {
+            nearest: None,
+            margin: f64::INFINITY,
+            hits: Vec::new(),
+        };
+        let mut nearest = f64::INFINITY;
+        for (reach, bound, pair, i, other, rule) in pairs {
+            let allowance = rule.allowance();
+            // Skip what cannot lower the margin, be a hit, or (for pairs kept apart) be nearer.
+            let needed = reach < probe.margin.max(0.0) || (rule == Rule::Apart && bound < nearest);
+            if !needed {
                 continue;
             }
             let a = &moving[i];
-            let distance = match (j, pair.1) {
-                (Some(j), _) => a.distance_to(&moving[j]),
+            let distance = match (other, pair.1) {
+                (Other::Moving(j), _) => a.distance_to(&moving[j]),
+                (Other::Block(j), _) => a.distance_to(&standing[j]),
                 // The table is the half-space below its top: exact from the lowest point.
-                (None, Thing::Table) => a.bottom() - self.table.unwrap_or(0.0),
-                (None, Thing::Obstacle(k)) => {
-                    let o = &self.obstacles[k];
+                (Other::World, Thing::Table) => a.bottom() - self.table.unwrap_or(0.0),
+                (Other::World, Thing::Obstacle(j)) => {
+                    let o = &self.obstacles[j];
                     let (pose, shape) = a.parry();
                     signed_distance(&pose, shape.as_ref(), &o.pose, &o.cuboid)
                 }
-                _ => continue,
+                (Other::World, _) => continue,
             };
-            let between = (self.name(pair.0, block), self.name(pair.1, block));
-            if resting {
-                if distance < -RESTING_TOLERANCE {
-                    probe.hits.push((-distance, between));
+            probe.margin = probe.margin.min(distance + allowance);
+            let hit = match rule {
+                Rule::Apart => distance <= 0.0,
+                Rule::Rests(depth) => distance < -depth,
+            };
+            if hit || (rule == Rule::Apart && distance < nearest) {
+                let between = (self.name(pair.0, blocks), self.name(pair.1, blocks));
+                if hit {
+                    probe.hits.push((-distance, between.clone()));
                 }
-                continue;
-            }
-            if distance <= 0.0 {
-                probe.hits.push((-distance, between.clone()));
-            }
-            if distance < best {
-                best = distance;
-                probe.nearest = Some(Nearest { distance, between });
+                if rule == Rule::Apart && distance < nearest {
+                    nearest = distance;
+                    probe.nearest = Some(Nearest { distance, between });
+                }
             }
         }
+        probe.hits.sort_by(|x, y| y.0.total_cmp(&x.0));
         probe
     }
 
@@ -332,24 +438,52 @@ impl World {
                 let cup = model.links.len().saturating_sub(1);
                 model.pairs.contains(&(i.min(cup), i.max(cup)))
             }
-            (Thing::Link(i), Thing::Block) | (Thing::Block, Thing::Link(i)) => {
+            (Thing::Link(i), Thing::Held(_)) | (Thing::Held(_), Thing::Link(i)) => {
                 !model.holds.contains(&i)
             }
             _ => false,
         }
     }
 
-    fn name(&self, thing: Thing, block: Option<&HeldBlock>) -> String {
+    /// How a pair may touch: the carried block rests on the table and on blocks, a tool's tip
+    /// touches them, the cup presses onto a block as far as it can take one; nothing else
+    /// touches.
+    fn rule(&self, pair: Pair) -> Rule {
+        let model = self.robot.collision();
+        match pair {
+            // A block is set down; a pen's tip draws on the table or a block.
+            Pair(Thing::Held(_) | Thing::Tool, Thing::Table | Thing::Block(_)) => {
+                Rule::Rests(RESTING_TOLERANCE)
+            }
+            Pair(Thing::Link(i), Thing::Block(_)) if model.holds.contains(&i) => {
+                Rule::Rests(self.robot.suction().max_gap)
+            }
+            _ => Rule::Apart,
+        }
+    }
+
+    fn name(&self, thing: Thing, blocks: &[BlockState]) -> String {
         match thing {
             Thing::Link(k) => self.robot.collision().links[k].name.to_string(),
             Thing::Tool => "tool".to_string(),
-            Thing::Block => {
-                block.map_or_else(|| "block".to_string(), |b| format!("block `{}`", b.name))
-            }
+            Thing::Held(k) | Thing::Block(k) => blocks
+                .get(k)
+                .map_or_else(|| "block".to_string(), |b| format!("block `{}`", b.name)),
             Thing::Table => "table".to_string(),
             Thing::Obstacle(k) => format!("`{}`", self.obstacles[k].name),
         }
     }
+}
+
+/// The second member of a pair, for measuring.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Other {
+    /// Another moving part, by index.
+    Moving(usize),
+    /// A standing block, by index.
+    Block(usize),
+    /// The table or an obstacle: named by the pair.
+    World,
 }
 
 /// Distance between two shapes, negative (the penetration depth) when they overlap.
@@ -366,47 +500,69 @@ fn signed_distance(p1: &PPose, s1: &dyn Shape, p2: &PPose, s2: &dyn Shape) -> f6
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::lang::mission::Scene;
+    use crate::lang::mission::{Obstacle, Scene};
     use crate::lang::source::{FileId, Span};
+    use std::f64::consts::PI;
+
+    fn span() -> Span {
+        Span::new(FileId(0), 0, 0)
+    }
 
     fn world() -> World {
         let scene = Scene {
-            table: Some((0.0, Span::new(FileId(0), 0, 0))),
+            table: Some((0.0, span())),
             ..Scene::default()
         };
         World::new(&Robot::zju1(), &scene)
     }
 
-    fn block_at(z: f64) -> HeldBlock {
-        HeldBlock {
-            name: "b".to_string(),
-            pose: Isometry3::translation(300.0, 0.0, z),
+    fn cube(name: &str, x: f64, y: f64, z: f64) -> BlockState {
+        BlockState {
+            name: name.to_string(),
+            pose: Isometry3::translation(x, y, z),
             size: Vector3::new(30.0, 30.0, 30.0),
         }
     }
 
+    /// A pose with the cup pointing straight down, 120 mm above the table, and its tip.
+    fn down() -> (Joints, Vector3<f64>) {
+        let robot = Robot::zju1();
+        let pose = crate::geometry::pose_from_xyz_euler([300.0, 0.0, 120.0], [PI, 0.0, 0.0]);
+        let q = robot.ik_nearest(&pose, &Joints::zeros()).map(|s| s.joints);
+        assert!(q.is_ok(), "{q:?}");
+        let q = q.unwrap_or_default();
+        (q, robot.fk(&q).translation.vector)
+    }
+
     #[test]
-    fn a_block_resting_on_the_table_is_no_hit_but_one_sinking_is() {
+    fn a_carried_block_resting_on_the_table_is_no_hit_but_one_sinking_is() {
         let w = world();
         let q = Joints::from([0.0, 0.5, 1.0, 0.5, 0.0, 0.0]);
         let tool = Isometry3::identity();
-        assert!(w.probe(&q, &tool, Some(&block_at(0.0))).hits.is_empty());
-        assert!(w.probe(&q, &tool, Some(&block_at(0.4))).hits.is_empty());
-        let sunk = w.probe(&q, &tool, Some(&block_at(-2.0)));
-        assert_eq!(sunk.hits.len(), 1, "{sunk:?}");
-        assert!((sunk.hits[0].0 - 2.0).abs() < 1e-6, "{sunk:?}");
-        // The block resting on the table is not the nearest thing; the arm's parts are.
-        let rest = w.probe(&q, &tool, Some(&block_at(0.0)));
-        assert!(
-            rest.nearest
-                .is_some_and(|n| n.distance > 1.0 && !n.between.0.contains("block"))
-        );
+        for (z, hit) in [(0.0, false), (0.4, false), (-0.4, false), (-2.0, true)] {
+            let probe = w.probe(&q, &tool, &[cube("b", 300.0, 0.0, z)], Some(0));
+            assert_eq!(!probe.hits.is_empty(), hit, "{z}: {probe:?}");
+            // Resting is not clearance: the nearest pair is one of the arm's own.
+            assert!(
+                probe
+                    .nearest
+                    .as_ref()
+                    .is_some_and(|n| !n.between.0.contains("block"))
+            );
+            if hit {
+                assert!((probe.hits[0].0 - 2.0).abs() < 1e-6, "{probe:?}");
+            } else {
+                // The margin to a hit is the tolerance left.
+                assert!(
+                    (probe.margin - (z + RESTING_TOLERANCE)).abs() < 1e-6,
+                    "{probe:?}"
+                );
+            }
+        }
     }
 
     #[test]
     fn a_link_through_an_obstacle_is_a_hit_with_its_depth() {
-        use crate::lang::mission::Obstacle;
-        let span = Span::new(FileId(0), 0, 0);
         let robot = Robot::zju1();
         let q = Joints::from([0.0, 0.5, 1.0, 0.5, 0.0, 0.0]);
         let tip = robot.fk(&q).translation.vector;
@@ -416,11 +572,11 @@ mod tests {
                 name: "cube".to_string(),
                 centre: tip,
                 size: Vector3::new(20.0, 20.0, 20.0),
-                span,
+                span: span(),
             }],
             ..Scene::default()
         };
-        let probe = World::new(&robot, &scene).probe(&q, &Isometry3::identity(), None);
+        let probe = World::new(&robot, &scene).probe(&q, &Isometry3::identity(), &[], None);
         assert!(
             probe
                 .hits
@@ -428,6 +584,87 @@ mod tests {
                 .any(|(_, (a, b))| a == "suction cup" && b == "`cube`"),
             "{probe:?}"
         );
-        assert!(probe.nearest.is_some_and(|n| n.distance < 0.0));
+        assert!(probe.nearest.as_ref().is_some_and(|n| n.distance < 0.0));
+    }
+
+    #[test]
+    fn the_cup_may_press_onto_a_standing_block_but_not_through_it() {
+        let w = world();
+        let (q, tip) = down();
+        let tool = Isometry3::identity();
+        let robot = Robot::zju1();
+        let press = robot.suction().max_gap;
+        // The block's top at the tip, then 1 mm short of the cup's limit, then past it.
+        for (sink, hit) in [(0.0, false), (press - 1.0, false), (press + 3.0, true)] {
+            let top = tip.z + sink;
+            let block = cube("b", tip.x, tip.y, top - 30.0);
+            let probe = w.probe(&q, &tool, &[block], None);
+            assert_eq!(!probe.hits.is_empty(), hit, "{sink}: {probe:?}");
+            // The cup on the block is contact by design, not clearance.
+            let nearest = probe.nearest.as_ref().map(|n| n.between.clone());
+            assert!(
+                nearest.is_some_and(|(a, _)| a != "suction cup"),
+                "{probe:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_link_through_a_standing_block_is_a_hit() {
+        let w = world();
+        let robot = Robot::zju1();
+        let (q, _) = down();
+        // A block around the middle of the forearm.
+        let frames = robot.link_frames(&q).frames;
+        let mid = frames[3] * Point3::new(-85.0, 0.0, 0.0);
+        let block = cube("b9", mid.x, mid.y, mid.z - 15.0);
+        let probe = w.probe(&q, &Isometry3::identity(), &[block], None);
+        assert!(
+            probe
+                .hits
+                .iter()
+                .any(|(_, (a, b))| a == "forearm" && b == "block `b9`"),
+            "{probe:?}"
+        );
+    }
+
+    #[test]
+    fn bounds_never_exceed_the_true_signed_distance() {
+        // A fixed pseudo-random walk over capsules and boxes, overlapping and apart.
+        let mut seed = 7_u64;
+        let mut next = move || {
+            seed = seed
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 200.0 - 100.0
+        };
+        let mut overlapping = 0;
+        for _ in 0..2000 {
+            let a = Placed::capsule(
+                Thing::Tool,
+                Vector3::new(next(), next(), next()),
+                Vector3::new(next(), next(), next()),
+                next().abs() / 4.0,
+            );
+            let rotation = nalgebra::UnitQuaternion::from_euler_angles(next(), next(), next());
+            let b = Placed::block(
+                Thing::Block(0),
+                &BlockState {
+                    name: "b".to_string(),
+                    pose: Isometry3::from_parts(
+                        nalgebra::Translation3::new(next(), next(), next()),
+                        rotation,
+                    ),
+                    size: Vector3::new(next().abs() / 2.0 + 1.0, next().abs() / 2.0 + 1.0, 20.0),
+                },
+            );
+            let exact = a.distance_to(&b);
+            let bound = a.bounds.gap(&b.bounds);
+            assert!(bound <= exact + 1e-9, "bound {bound} > distance {exact}");
+            if exact < 0.0 {
+                overlapping += 1;
+            }
+        }
+        assert!(overlapping > 50, "{overlapping}");
     }
 }

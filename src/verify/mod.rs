@@ -14,7 +14,7 @@
 
 pub mod collision;
 
-use collision::{HeldBlock, Nearest, Probe, World as Obstacles};
+use collision::{Nearest, Probe, World as Obstacles};
 use nalgebra::Isometry3;
 
 use crate::diagnostic::{Code, Diagnostic, Diagnostics};
@@ -84,7 +84,7 @@ pub struct Report {
     pub probes: usize,
 }
 
-/// A first contact: depth (mm), what touched, when (s).
+/// A collision: its deepest overlap (mm), and what touched first and when (s).
 type Hit = (f64, (String, String), f64);
 
 /// The worst of something per instruction: `(amount, message, time)`.
@@ -123,7 +123,8 @@ pub fn verify(trajectory: &Trajectory, mission: &Mission, robot: &Robot) -> Repo
                 let (u, _, _) = line.progress(t);
                 let path = line.path();
                 let ideal = path.pose_at(u);
-                let actual = path.robot().fk(&state.q);
+                let frames = path.robot().link_frames(&state.q);
+                let actual = frames.tool;
                 let deviation = (actual.translation.vector - ideal.translation.vector).norm();
                 let rel = ideal.rotation.inverse() * actual.rotation;
                 let angle = rad_to_deg(2.0 * rel.imag().norm().atan2(rel.scalar().abs()));
@@ -140,7 +141,7 @@ pub fn verify(trajectory: &Trajectory, mission: &Mission, robot: &Robot) -> Repo
                         )
                     });
                 }
-                let (branch, singular) = robot.branch_of(&state.q);
+                let (branch, singular) = robot.branch_of_frames(&state.q, &frames);
                 if !path
                     .branch()
                     .compatible(Singularities::default(), branch, singular)
@@ -332,25 +333,21 @@ fn collisions(
         let arms = lever_arms(robot, &tool, largest_block);
         // Two moving parts can close on each other at the sum of their speeds.
         let bound = 2.0 * (0..DOF).map(|j| speeds[k][j] * arms[j]).sum::<f64>() * 1.05;
-        let mut t = 0.0;
-        loop {
+        let mut probe_at = |t: f64, report: &mut Report| -> (f64, bool) {
             let q = seg.sample(t).q;
-            let flange = robot.flange(&q);
-            world.carry(&flange);
-            let held = world.held.map(|h| HeldBlock {
-                name: world.blocks[h.block].name.clone(),
-                pose: world.blocks[h.block].pose,
-                size: world.blocks[h.block].size,
-            });
-            let probe: Probe = obstacles.probe(&q, &tool, held.as_ref());
+            world.carry(&robot.flange(&q));
+            let held = world.held.map(|h| h.block);
+            let probe: Probe = obstacles.probe(&q, &tool, &world.blocks, held);
             report.probes += 1;
             let time = seg.start + t;
-            if let Some(Nearest { distance, between }) = probe.nearest.clone() {
+            let mut lowest = false;
+            if let Some(Nearest { distance, between }) = probe.nearest {
                 if report
                     .min_clearance
                     .as_ref()
                     .is_none_or(|c| distance < c.mm)
                 {
+                    lowest = true;
                     report.min_clearance = Some(Clearance {
                         mm: distance,
                         between,
@@ -360,26 +357,56 @@ fn collisions(
                 }
             }
             if let Some((depth, between)) = probe.hits.into_iter().next() {
-                if first_hit[seg.instruction].is_none() {
-                    first_hit[seg.instruction] = Some((depth, between, time));
+                // The first contact says where; the deepest says how bad.
+                match &mut first_hit[seg.instruction] {
+                    Some(hit) => hit.0 = hit.0.max(depth),
+                    none => *none = Some((depth, between, time)),
                 }
             }
+            (probe.margin, lowest)
+        };
+        let mut t = 0.0;
+        let mut times = Vec::new();
+        // Which of `times` found the lowest clearance so far, if one in this segment did.
+        let mut lowest = None;
+        loop {
+            let (margin, is_lowest) = probe_at(t, report);
+            if is_lowest {
+                lowest = Some(times.len());
+            }
+            times.push(t);
             if t >= seg.duration {
                 break;
             }
-            let clearance = probe.nearest.map_or(f64::INFINITY, |n| n.distance);
             let step = if bound > 0.0 {
-                ((clearance - NEAR) / bound).max(SAMPLE_PERIOD)
+                ((margin - NEAR) / bound).max(SAMPLE_PERIOD)
             } else {
                 f64::INFINITY
             };
             t = (t + step).min(seg.duration);
         }
+        // Probes far from everything are sparse; between the neighbours of the one with the
+        // lowest clearance, look again every sample period, so that the reported minimum is the
+        // one the arm really comes to.
+        if let Some(i) = lowest {
+            let from = times[i.saturating_sub(1)];
+            let to = times[(i + 1).min(times.len() - 1)];
+            let mut t = from + SAMPLE_PERIOD;
+            while t < to {
+                probe_at(t, report);
+                t += SAMPLE_PERIOD;
+            }
+        }
     }
+    report_hits(first_hit, mission, report);
+}
+
+/// One collision error per instruction, at its first contact.
+fn report_hits(first_hit: Vec<Option<Hit>>, mission: &Mission, report: &mut Report) {
     for (i, hit) in first_hit.into_iter().enumerate() {
         if let Some((depth, (a, b), time)) = hit {
             let how = if depth > 0.0 {
-                format!(", {} mm deep", short(depth))
+                format!(", up to {} mm deep", short(depth))
             } else {
                 String::new()
             };
