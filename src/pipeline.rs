@@ -3,6 +3,7 @@
 
 use crate::check::check;
 use crate::diagnostic::Diagnostics;
+use crate::lang::Loaded;
 use crate::lang::mission::Mission;
 use crate::plan::{plan, trajectory::Trajectory};
 use crate::robot::{Joints, Robot};
@@ -58,5 +59,27 @@ pub fn run(mission: &Mission, robot: &Robot, start: &Joints) -> Outcome {
         diagnostics,
         trajectory: Some(trajectory),
         report: Some(report),
+    }
+}
+
+/// What `arm check` runs on an elaborated script: when elaboration found errors, the static
+/// checks only (statements with errors are missing from the mission, so a plan of it would say
+/// nothing true, but more findings help); otherwise [`run`]. The outcome's diagnostics include
+/// the elaboration's.
+pub fn run_loaded(loaded: &Loaded, robot: &Robot, start: &Joints) -> Outcome {
+    let mut diagnostics = loaded.diagnostics.clone();
+    if diagnostics.has_errors() {
+        diagnostics.extend(check(&loaded.mission, robot, start).diagnostics);
+        return Outcome {
+            diagnostics,
+            trajectory: None,
+            report: None,
+        };
+    }
+    let outcome = run(&loaded.mission, robot, start);
+    diagnostics.extend(outcome.diagnostics);
+    Outcome {
+        diagnostics,
+        ..outcome
     }
 }

@@ -7,7 +7,28 @@ fn a_clean_script_exits_0_with_a_summary() {
     let out = arm(&["check", "scripts/lab5_stack.arm"]);
     assert_eq!(code(&out), 0);
     let text = String::from_utf8_lossy(&out.stdout);
-    assert_eq!(text.trim(), "scripts/lab5_stack.arm: ok, 18 motions");
+    // `scripts/lab5_stack.arm: ok, 18 motions, 31.98 s, min clearance 21.4 mm (a to b)`, with
+    // the figures the JSON report gives.
+    let rest = text
+        .trim()
+        .strip_prefix("scripts/lab5_stack.arm: ok, 18 motions, ")
+        .unwrap_or_else(|| panic!("{text}"));
+    let (seconds, rest) = rest
+        .split_once(" s, min clearance ")
+        .expect("duration, clearance");
+    let (mm, between) = rest.split_once(" mm (").expect("clearance in mm");
+    assert!(between.ends_with(')') && between.contains(" to "), "{text}");
+    let v = json(&arm(&[
+        "check",
+        "scripts/lab5_stack.arm",
+        "--format",
+        "json",
+    ]));
+    let duration = v["duration_s"].as_f64().expect("duration_s");
+    let clearance = v["min_clearance_mm"].as_f64().expect("min_clearance_mm");
+    assert_eq!(seconds, format!("{duration:.2}"));
+    assert_eq!(mm, format!("{clearance:.1}"));
+    assert!(duration > 10.0 && clearance > 0.0, "{v}");
 }
 
 #[test]
@@ -106,10 +127,14 @@ fn usage_errors_exit_2() {
 #[test]
 fn from_sets_the_start_state() {
     let script = "tests/fixtures/first_line.arm";
+    // The zero position has the elbow stretched: a line cannot start there.
+    let out = arm(&["check", script, "--format", "json"]);
+    assert_eq!(code(&out), 1);
+    assert_eq!(json(&out)["diagnostics"][0]["code"], "arm::singularity");
     assert_eq!(
-        code(&arm(&["check", script])),
+        code(&arm(&["check", script, "--from", "j(0, 30, 60, 0, 30, 0)"])),
         0,
-        "from the zero position the line is fine"
+        "from a bent elbow the line is fine"
     );
     // With the wrist turned over (joint 5 beyond 90 deg) the line would have to flip it back.
     let out = arm(&[

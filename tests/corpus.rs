@@ -7,9 +7,9 @@
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
-use armscript::check::check;
 use armscript::diagnostic::render::{Style, render};
 use armscript::lang::{Loaded, Loader, load};
+use armscript::pipeline::run_loaded;
 use armscript::robot::{Joints, Robot};
 
 use crate::common::{arm, code};
@@ -32,14 +32,12 @@ fn scripts_in(dir: &str) -> Vec<PathBuf> {
     files
 }
 
-/// Elaborates and checks a script the way `arm check` does.
+/// Elaborates, checks, plans and densely checks a script the way `arm check` does.
 fn checked(path: &Path) -> (Loaded, Vec<armscript::diagnostic::Diagnostic>) {
     let robot = Robot::zju1();
     let loaded = load(path, &Fs, &robot).expect("the script exists");
-    let report = check(&loaded.mission, &robot, &Joints::zeros());
-    let mut all = loaded.diagnostics.clone();
-    all.extend(report.diagnostics);
-    let list = all.sorted().into_iter().cloned().collect();
+    let outcome = run_loaded(&loaded, &robot, &Joints::zeros());
+    let list = outcome.diagnostics.sorted().into_iter().cloned().collect();
     (loaded, list)
 }
 

@@ -3,9 +3,9 @@
 
 use std::path::Path;
 
-use armscript::check::check;
 use armscript::diagnostic::render::{Style, render};
 use armscript::lang::{MemoryLoader, load_source};
+use armscript::pipeline::run_loaded;
 use armscript::robot::{Joints, Robot};
 use proptest::prelude::*;
 
@@ -108,18 +108,30 @@ fn scripts() -> Vec<(String, String)> {
     out
 }
 
-/// Parses, elaborates, checks and renders `text`; panics only if the product does.
+/// Parses, elaborates, checks, plans, densely checks and renders `text` as `arm check` does;
+/// panics only if the product does.
 fn run(text: &str) {
     let robot = Robot::zju1();
     let scene = std::fs::read_to_string("scripts/lab5_scene.arm").expect("the lab scene");
     let loader = MemoryLoader::new().with("scripts/lab5_scene.arm", scene);
     let loaded = load_source(Path::new("scripts/fuzz.arm"), text, &loader, &robot);
-    let checked = check(&loaded.mission, &robot, &Joints::zeros());
-    let all: Vec<_> = loaded
-        .diagnostics
-        .iter()
-        .chain(checked.diagnostics.iter())
-        .collect();
+    let outcome = run_loaded(&loaded, &robot, &Joints::zeros());
+    if let Some(trajectory) = &outcome.trajectory {
+        // Whatever was planned samples to finite numbers everywhere.
+        let end = trajectory.duration();
+        for k in 0..=100 {
+            let state = trajectory.sample(end * f64::from(k) / 100.0).state;
+            assert!(
+                state
+                    .q
+                    .iter()
+                    .chain(&state.qd)
+                    .chain(&state.qdd)
+                    .all(|v| v.is_finite())
+            );
+        }
+    }
+    let all: Vec<_> = outcome.diagnostics.iter().collect();
     for d in &all {
         for span in std::iter::once(&d.primary.span).chain(d.secondary.iter().map(|l| &l.span)) {
             let file = loaded.sources.file(span.file);

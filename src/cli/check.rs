@@ -1,19 +1,22 @@
-//! `arm check FILE...`: elaborate and check task scripts, print diagnostics and a summary.
+//! `arm check FILE...`: elaborate, check, plan and densely check task scripts; print the
+//! diagnostics and a summary with the mission's duration and its nearest approach.
 
 use std::fmt::Write as _;
-use std::io::IsTerminal;
 use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
 use serde_json::json;
 
 use super::Failure;
-use super::output::{print, print_json};
-use crate::check::check;
+use super::output::{print, print_json, stdout_style};
 use crate::diagnostic::Diagnostic;
-use crate::diagnostic::render::{Style, render, to_json};
+use crate::diagnostic::render::{render, to_json};
+use crate::lang::mission::Mission;
 use crate::lang::source::SourceMap;
+use crate::pipeline;
+use crate::plan::trajectory::Trajectory;
 use crate::robot::{Joints, Robot};
+use crate::verify::{Clearance, Report};
 
 /// Output format of `arm check`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -40,20 +43,23 @@ pub(crate) struct CheckArgs {
 }
 
 /// One file's result.
-struct FileResult {
-    sources: SourceMap,
-    diagnostics: Vec<Diagnostic>,
-    motions: usize,
+pub(crate) struct FileResult {
+    pub(crate) sources: SourceMap,
+    /// Errors and warnings, in source order.
+    pub(crate) diagnostics: Vec<Diagnostic>,
+    pub(crate) motions: usize,
     /// Findings left out because their place already had enough.
-    suppressed: usize,
+    pub(crate) suppressed: usize,
+    pub(crate) mission: Mission,
+    /// The plan, when the script elaborated and passed the static checks.
+    pub(crate) trajectory: Option<Trajectory>,
+    /// The dense checks of the plan.
+    pub(crate) report: Option<Report>,
 }
 
 pub(crate) fn run(args: &CheckArgs) -> Result<(), Failure> {
     let robot = Robot::zju1();
-    let start = match &args.from {
-        None => Joints::zeros(),
-        Some(text) => start_state(text, &robot)?,
-    };
+    let start = start_or_zero(args.from.as_deref(), &robot)?;
     let mut results = Vec::new();
     let mut unreadable: Vec<(String, String)> = Vec::new();
     for path in &args.files {
@@ -80,16 +86,16 @@ pub(crate) fn run(args: &CheckArgs) -> Result<(), Failure> {
     }
 }
 
-/// Elaborates and checks one script.
-fn check_file(
+/// Elaborates one script and, when that found no error, checks, plans and densely checks it.
+pub(crate) fn check_file(
     path: &std::path::Path,
     robot: &Robot,
     start: &Joints,
 ) -> std::io::Result<FileResult> {
     let loaded = crate::lang::load(path, &super::FsLoader, robot)?;
-    let checked = check(&loaded.mission, robot, start);
-    let mut all = loaded.diagnostics;
-    all.extend(checked.diagnostics);
+    let outcome = pipeline::run_loaded(&loaded, robot, start);
+    let all = outcome.diagnostics;
+    let (trajectory, report) = (outcome.trajectory, outcome.report);
     let suppressed = all.suppressed();
     let diagnostics = all.sorted().into_iter().cloned().collect();
     Ok(FileResult {
@@ -97,17 +103,41 @@ fn check_file(
         diagnostics,
         motions: loaded.mission.motion_count(),
         suppressed,
+        mission: loaded.mission,
+        trajectory,
+        report,
     })
 }
 
 impl FileResult {
-    fn errors(&self) -> usize {
+    pub(crate) fn errors(&self) -> usize {
         self.diagnostics.iter().filter(|d| d.is_error()).count()
     }
 
-    fn warnings(&self) -> usize {
+    pub(crate) fn warnings(&self) -> usize {
         self.diagnostics.len() - self.errors()
     }
+
+    /// The nearest approach of the whole mission.
+    pub(crate) fn clearance(&self) -> Option<&Clearance> {
+        self.report.as_ref()?.min_clearance.as_ref()
+    }
+}
+
+/// The summed duration of every file, when every file was planned.
+fn total_duration(results: &[FileResult]) -> Option<f64> {
+    results
+        .iter()
+        .map(|r| r.trajectory.as_ref().map(Trajectory::duration))
+        .sum()
+}
+
+/// The nearest approach over every file.
+fn nearest(results: &[FileResult]) -> Option<&Clearance> {
+    results
+        .iter()
+        .filter_map(FileResult::clearance)
+        .min_by(|a, b| a.mm.total_cmp(&b.mm))
 }
 
 /// The `--format json` object.
@@ -138,6 +168,8 @@ fn json_report(results: &[FileResult], unreadable: &[(String, String)]) -> serde
         "motions": results.iter().map(|r| r.motions).sum::<usize>(),
         "errors": errors + unreadable.len(),
         "warnings": results.iter().map(FileResult::warnings).sum::<usize>(),
+        "duration_s": total_duration(results),
+        "min_clearance_mm": nearest(results).map(|c| c.mm),
         "diagnostics": list,
     })
 }
@@ -148,11 +180,7 @@ fn text_report(
     results: &[FileResult],
     unreadable: &[(String, String)],
 ) -> String {
-    let style = if std::io::stdout().is_terminal() && std::env::var_os("NO_COLOR").is_none() {
-        Style::Colour
-    } else {
-        Style::Plain
-    };
+    let style = stdout_style();
     let mut text = String::new();
     for r in results {
         let refs: Vec<&Diagnostic> = r.diagnostics.iter().collect();
@@ -174,6 +202,14 @@ fn text_report(
             "{}",
             summary(files, results.len(), motions, errors, warnings)
         );
+        if errors == 0 {
+            if let Some(duration) = total_duration(results) {
+                let _ = write!(text, ", {duration:.2} s");
+            }
+            if let Some(c) = nearest(results) {
+                let _ = write!(text, ", {}", clearance_words(c));
+            }
+        }
         if !unreadable.is_empty() {
             let n = unreadable.len();
             let _ = write!(
@@ -185,6 +221,14 @@ fn text_report(
         text.push('\n');
     }
     text
+}
+
+/// `min clearance 21.4 mm (block `b1` to `pond`)`.
+pub(crate) fn clearance_words(c: &Clearance) -> String {
+    format!(
+        "min clearance {:.1} mm ({} to {})",
+        c.mm, c.between.0, c.between.1
+    )
 }
 
 /// `scripts/lab5_stack.arm: ok, 22 motions, 1 warning`.
@@ -212,6 +256,11 @@ fn summary(
         parts.push(plural(warnings, "warning"));
     }
     format!("{what}: {}", parts.join(", "))
+}
+
+/// The `--from` joint state, or the zero position without one.
+pub(crate) fn start_or_zero(from: Option<&str>, robot: &Robot) -> Result<Joints, Failure> {
+    from.map_or(Ok(Joints::zeros()), |text| start_state(text, robot))
 }
 
 /// The `--from` joint state: a `j(...)` expression within the limits.

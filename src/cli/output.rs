@@ -3,6 +3,18 @@
 use std::io::Write;
 
 use super::Failure;
+use crate::diagnostic::render::Style;
+
+/// How to draw diagnostics on stdout: in colour on a terminal, plain when piped or when
+/// `NO_COLOR` is set.
+pub(crate) fn stdout_style() -> Style {
+    use std::io::IsTerminal;
+    if std::io::stdout().is_terminal() && std::env::var_os("NO_COLOR").is_none() {
+        Style::Colour
+    } else {
+        Style::Plain
+    }
+}
 
 /// Writes `text` to stdout in one piece.
 pub(crate) fn print(text: &str) -> Result<(), Failure> {
