@@ -4,6 +4,9 @@
 mod check;
 mod kinematics;
 mod output;
+mod plan;
+mod plot;
+mod samples;
 
 use std::process::ExitCode;
 
@@ -25,8 +28,12 @@ enum Command {
     /// Inverse kinematics: every joint solution within limits for a tool pose (mm, deg).
     #[command(allow_negative_numbers = true)]
     Ik(kinematics::IkArgs),
-    /// Check task scripts statically: syntax, names, units, reach, joint limits.
+    /// Check task scripts: syntax, names, units, reach and joint limits, then plan them and
+    /// check every millisecond of the plan for limits, line fidelity and collisions.
     Check(check::CheckArgs),
+    /// Plan a task script: its segments, duration and peaks; optionally a CSV of samples and
+    /// an SVG plot.
+    Plan(plan::PlanArgs),
 }
 
 /// How a command ended, when it did not succeed.
@@ -67,6 +74,7 @@ pub fn run() -> ExitCode {
         Command::Fk(args) => kinematics::fk(args),
         Command::Ik(args) => kinematics::ik(args),
         Command::Check(args) => check::run(args),
+        Command::Plan(args) => plan::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,0 +1,257 @@
+//! `arm plan FILE`: the planned trajectory of a task script as a table of segments, JSON, a CSV
+//! of samples and an SVG plot.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use clap::Args;
+use serde_json::json;
+
+use super::check::{FileResult, check_file, clearance_words, start_or_zero};
+use super::output::{print, print_json, stdout_style};
+use super::{Failure, samples};
+use crate::diagnostic::Diagnostic;
+use crate::diagnostic::render::{render, to_json};
+use crate::lang::source::Span;
+use crate::plan::trajectory::{Segment, Trajectory};
+use crate::robot::Robot;
+use crate::verify::{Peaks, Report};
+
+/// Highest `--rate` accepted, Hz: beyond it the file would grow without showing more.
+const MAX_RATE: f64 = 100_000.0;
+
+/// Arguments of `arm plan`.
+#[derive(Debug, Args)]
+pub(crate) struct PlanArgs {
+    /// The task script (`.arm`) to plan.
+    #[arg(value_name = "FILE")]
+    file: PathBuf,
+    /// Print one JSON object instead of the table.
+    #[arg(long)]
+    json: bool,
+    /// Write the trajectory sampled at `--rate` to this CSV file: t, q1..q6 (deg), qd1..qd6
+    /// (deg/s), qdd1..qdd6 (deg/s^2), x, y, z (mm), rx, ry, rz (deg), suction (0/1), line.
+    #[arg(long, value_name = "OUT")]
+    csv: Option<PathBuf>,
+    /// Samples per second in the CSV file.
+    #[arg(long, value_name = "HZ", default_value_t = 1000.0, value_parser = rate)]
+    rate: f64,
+    /// Draw joint positions, velocities and accelerations with their limits to this SVG file.
+    #[arg(long, value_name = "OUT.svg")]
+    plot: Option<PathBuf>,
+    /// The joint state the mission starts from (default: the zero position), in degrees,
+    /// e.g. "j(0, 30, 60, 0, -30, 0)".
+    #[arg(long, value_name = "JOINTS", allow_hyphen_values = true)]
+    from: Option<String>,
+}
+
+/// Parses `--rate`: a positive number of samples per second.
+fn rate(text: &str) -> Result<f64, String> {
+    let value = super::finite_number(text)?;
+    if value > 0.0 && value <= MAX_RATE {
+        Ok(value)
+    } else {
+        Err(format!("must be above 0 and at most {MAX_RATE} Hz"))
+    }
+}
+
+pub(crate) fn run(args: &PlanArgs) -> Result<(), Failure> {
+    let robot = Robot::zju1();
+    let start = start_or_zero(args.from.as_deref(), &robot)?;
+    if let Some(path) = &args.plot {
+        if !path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("svg"))
+        {
+            eprintln!(
+                "error: --plot {}: the plot is written as SVG; name the file `.svg`",
+                path.display()
+            );
+            return Err(Failure::Usage);
+        }
+    }
+    let result = check_file(&args.file, &robot, &start).map_err(|e| {
+        eprintln!(
+            "error: cannot read {}: {}",
+            args.file.display(),
+            super::io_reason(&e)
+        );
+        Failure::Usage
+    })?;
+    // A trajectory that fails its dense checks is still written out: the plot and the samples
+    // are how one sees what goes wrong. The exit code says it may not run.
+    if let Some(trajectory) = &result.trajectory {
+        if let Some(path) = &args.csv {
+            let written = samples::write_csv(path, trajectory, &result, &robot, args.rate);
+            written.map_err(|e| output_error(path, &e))?;
+        }
+        if let Some(path) = &args.plot {
+            let written = super::plot::write_svg(path, trajectory, &result, &robot);
+            written.map_err(|e| output_error(path, &e))?;
+        }
+    }
+    if args.json {
+        print_json(&json_report(&result))?;
+    } else {
+        print(&text_report(&args.file, &result))?;
+    }
+    if result.errors() > 0 || result.trajectory.is_none() {
+        Err(Failure::Negative)
+    } else {
+        Ok(())
+    }
+}
+
+/// Says that an output file could not be written.
+fn output_error(path: &Path, e: &std::io::Error) -> Failure {
+    let why = if e.kind() == std::io::ErrorKind::NotFound {
+        "its folder does not exist".to_string()
+    } else {
+        super::io_reason(e)
+    };
+    eprintln!("error: cannot write {}: {why}", path.display());
+    Failure::Usage
+}
+
+/// The 1-based source line of a statement.
+pub(crate) fn line_of(result: &FileResult, span: Span) -> usize {
+    result.sources.location(span).line
+}
+
+/// The source line of the statement a segment comes from.
+fn segment_line(result: &FileResult, seg: &Segment) -> usize {
+    result
+        .mission
+        .instructions
+        .get(seg.instruction)
+        .map_or(0, |i| line_of(result, i.span))
+}
+
+/// The `--json` object.
+fn json_report(result: &FileResult) -> serde_json::Value {
+    let diagnostics: Vec<serde_json::Value> = result
+        .diagnostics
+        .iter()
+        .map(|d| serde_json::to_value(to_json(d, &result.sources)).unwrap_or_default())
+        .collect();
+    let report = result.report.as_ref();
+    let segments: Vec<serde_json::Value> = result
+        .trajectory
+        .iter()
+        .flat_map(|t| t.segments.iter().enumerate())
+        .map(|(k, seg)| {
+            let peaks = peaks_of(report, k);
+            json!({
+                "line": segment_line(result, seg),
+                "kind": seg.kind.as_str(),
+                "start_s": seg.start,
+                "duration_s": seg.duration,
+                "peak_velocity_ratio": peaks.velocity,
+                "peak_acceleration_ratio": peaks.acceleration,
+            })
+        })
+        .collect();
+    let clearance = report.and_then(|r| r.min_clearance.as_ref());
+    json!({
+        "ok": result.errors() == 0 && result.trajectory.is_some(),
+        "duration_s": result.trajectory.as_ref().map(Trajectory::duration),
+        "segments": segments,
+        "peak_velocity_ratio": report.map(|r| r.peak_velocity_ratio),
+        "peak_acceleration_ratio": report.map(|r| r.peak_acceleration_ratio),
+        "min_clearance_mm": clearance.map(|c| c.mm),
+        "min_clearance_between": clearance.map(|c| [c.between.0.clone(), c.between.1.clone()]),
+        "min_clearance_time_s": clearance.map(|c| c.time),
+        "max_line_deviation_mm": report.map(|r| r.max_line_deviation_mm),
+        "max_line_orientation_error_deg": report.map(|r| r.max_line_orientation_error_deg),
+        "diagnostics": diagnostics,
+    })
+}
+
+/// A segment's peaks, or zeros when there is no report.
+fn peaks_of(report: Option<&Report>, segment: usize) -> Peaks {
+    report
+        .and_then(|r| r.peaks.get(segment))
+        .copied()
+        .unwrap_or_default()
+}
+
+/// Diagnostics, the table of segments and the totals.
+fn text_report(file: &Path, result: &FileResult) -> String {
+    let style = stdout_style();
+    let refs: Vec<&Diagnostic> = result.diagnostics.iter().collect();
+    let mut text = render(&refs, &result.sources, style, 100);
+    let Some(trajectory) = &result.trajectory else {
+        let _ = writeln!(
+            text,
+            "{}: not planned: {} error{} to fix first",
+            file.display(),
+            result.errors(),
+            if result.errors() == 1 { "" } else { "s" }
+        );
+        return text;
+    };
+    let report = result.report.as_ref();
+    let _ = writeln!(
+        text,
+        "{:>5}  {:<8} {:>9} {:>10} {:>8} {:>8}  statement",
+        "line", "kind", "start s", "duration s", "speed %", "accel %"
+    );
+    for (k, seg) in trajectory.segments.iter().enumerate() {
+        let peaks = peaks_of(report, k);
+        let statement = result
+            .mission
+            .instructions
+            .get(seg.instruction)
+            .map_or("", |i| result.sources.snippet(i.span));
+        let _ = writeln!(
+            text,
+            "{:>5}  {:<8} {:>9.3} {:>10.3} {:>8.1} {:>8.1}  {}",
+            segment_line(result, seg),
+            seg.kind.as_str(),
+            seg.start,
+            seg.duration,
+            100.0 * peaks.velocity,
+            100.0 * peaks.acceleration,
+            first_line(statement, 40),
+        );
+    }
+    let _ = write!(
+        text,
+        "{}: {} segments, {:.3} s",
+        file.display(),
+        trajectory.segments.len(),
+        trajectory.duration()
+    );
+    if let Some(r) = report {
+        let _ = write!(
+            text,
+            "; peak speed {:.1} %, peak acceleration {:.1} % of the limits",
+            100.0 * r.peak_velocity_ratio,
+            100.0 * r.peak_acceleration_ratio
+        );
+        if let Some(c) = &r.min_clearance {
+            let _ = write!(text, "; {} at {:.2} s", clearance_words(c), c.time);
+        }
+    }
+    let errors = result.errors();
+    if errors > 0 {
+        let _ = write!(
+            text,
+            "; {errors} error{}: it may not run",
+            if errors == 1 { "" } else { "s" }
+        );
+    }
+    text.push('\n');
+    text
+}
+
+/// The first line of `text`, at most `width` characters (cut with `...`).
+fn first_line(text: &str, width: usize) -> String {
+    let line = text.lines().next().unwrap_or("").trim();
+    if line.chars().count() <= width {
+        line.to_string()
+    } else {
+        let cut: String = line.chars().take(width.saturating_sub(3)).collect();
+        format!("{cut}...")
+    }
+}
