@@ -44,29 +44,45 @@ const GRID_PER_ZONE: usize = 10;
 /// Re-planning rounds when sampling finds a zone over its limits.
 const TIGHTEN_ROUNDS: usize = 12;
 
+/// A line shorter than this (mm) only turns the tool: places on it are told in degrees.
+const MIN_LINE_LENGTH: f64 = 0.5;
+
+/// A place along a line: how far from its start, in distance and in turn.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Place {
+    /// Distance travelled by the tool point, mm.
+    pub mm: f64,
+    /// Angle the tool has turned, rad.
+    pub rad: f64,
+    /// Whether the line moves the tool point at all (else it only turns the tool).
+    pub moves: bool,
+}
+
 /// Why a line cannot be drawn.
 #[derive(Clone, Debug, PartialEq)]
 pub enum LineError {
     /// The pose this far along the line has no solution on the line's branch.
     Unreachable {
-        /// Distance from the start, mm.
-        at_mm: f64,
+        /// Where.
+        at: Place,
         /// Why.
         error: IkError,
     },
     /// The line passes (too near) a singularity here.
     Singular {
-        /// Distance from the start, mm.
-        at_mm: f64,
+        /// Where.
+        at: Place,
         /// Which one: `shoulder`, `elbow` or `wrist`.
         which: &'static str,
     },
     /// A joint would jump here (the branch's solution is not continuous along the line).
     Jump {
-        /// Distance from the start, mm.
-        at_mm: f64,
+        /// Where.
+        at: Place,
         /// 1-based joint.
         joint: usize,
+        /// The singularity nearest the place: `shoulder`, `elbow` or `wrist`.
+        near: &'static str,
     },
 }
 
@@ -125,29 +141,34 @@ impl LinePath {
         let mut previous = *from;
         for k in 0..=steps {
             let u = k as f64 / steps as f64;
-            let at_mm = u * length;
+            let at = Place {
+                mm: u * length,
+                rad: u * angle,
+                moves: length > MIN_LINE_LENGTH,
+            };
             let q = if k == 0 {
                 *from
             } else {
                 path.robot
                     .ik_on_branch(&path.pose_at(u), branch, &previous)
-                    .map_err(|error| LineError::Unreachable { at_mm, error })?
+                    .map_err(|error| LineError::Unreachable { at, error })?
                     .joints
             };
             if let Some(joint) = (0..DOF).find(|&i| (q[i] - previous[i]).abs() > MAX_GRID_STEP) {
                 return Err(LineError::Jump {
-                    at_mm,
+                    at,
                     joint: joint + 1,
+                    near: nearest_singularity(&path.robot, &previous),
                 });
             }
             if path.robot.singularity_measure(&q) < LINE_SINGULAR {
                 return Err(LineError::Singular {
-                    at_mm,
+                    at,
                     which: nearest_singularity(&path.robot, &q),
                 });
             }
             let (dq, ddq) = path.rates(&q).ok_or(LineError::Singular {
-                at_mm,
+                at,
                 which: nearest_singularity(&path.robot, &q),
             })?;
             path.grid.push(GridPoint { q, dq, ddq });

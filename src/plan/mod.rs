@@ -23,7 +23,7 @@ pub mod trajectory;
 
 use std::sync::Arc;
 
-use line::{LineError, LineLimits, LinePath, LineProfile};
+use line::{LineError, LineLimits, LinePath, LineProfile, Place};
 use scurve::{Limits, SCurve};
 use spline::{Boundary, Spline};
 use trajectory::{Event, EventKind, Motion, Segment, SegmentKind, Trajectory};
@@ -553,6 +553,10 @@ impl Planner<'_> {
         };
         let durations = durations_for(scale, 1.0);
         let spline = Arc::new(Spline::through(&points, &durations, &start, &end));
+        if let Some(found) = overshoot(&spline, self.robot) {
+            self.report_overshoot(motions, run, &durations, found);
+            return false;
+        }
         let mut offset = 0.0;
         let mut piece = 0;
         for &m in run {
@@ -574,6 +578,50 @@ impl Planner<'_> {
             self.after(motion);
         }
         true
+    }
+
+    /// Reports a spline through via points that swings `joint` to `value` past its limit at
+    /// time `t`, at the motion running then.
+    fn report_overshoot(
+        &mut self,
+        motions: &[ChainMotion<'_>],
+        run: &[usize],
+        durations: &[f64],
+        (joint, value, t): (usize, f64, f64),
+    ) {
+        // Which motion is running at `t`.
+        let mut elapsed = 0.0;
+        let mut piece = 0;
+        let Some(&(mut at)) = run.last() else {
+            return;
+        };
+        for &m in run {
+            let pieces = motions[m].resolved.via.len() + 1;
+            elapsed += durations[piece..piece + pieces].iter().sum::<f64>();
+            piece += pieces;
+            if t <= elapsed {
+                at = m;
+                break;
+            }
+        }
+        let instruction = &self.mission.instructions[motions[at].index];
+        let limit = self.robot.limits()[joint].nearest_limit(value);
+        let d = Diagnostic::error(
+            Code::Limit,
+            instruction.span,
+            format!(
+                "the path through these points swings joint {} to {} deg, past its limit of {} deg",
+                joint + 1,
+                short(rad_to_deg(value)),
+                short(rad_to_deg(limit))
+            ),
+        )
+        .label("on the way to this target")
+        .help(
+            "the smooth path through the points overshoots between them: move a via point \
+             away from the limit, add one where the joint turns back, or split the motion",
+        );
+        self.report(instruction, d);
     }
 
     /// A rest-to-rest joint move: one normalized S-curve for all joints.
@@ -725,6 +773,22 @@ fn smallest(fits: impl Fn(f64) -> bool) -> Option<f64> {
 }
 
 /// `in D` shorter than the motion can be.
+/// Where a spline swings furthest past a joint's position limit: `(joint, value, time)`.
+fn overshoot(spline: &Spline, robot: &Robot) -> Option<(usize, f64, f64)> {
+    let range = spline.position_range(256);
+    let mut worst: Option<(f64, usize, f64, f64)> = None;
+    for (joint, &(low, t_low, high, t_high)) in range.iter().enumerate() {
+        let limits = &robot.limits()[joint];
+        for (value, t) in [(low, t_low), (high, t_high)] {
+            let excess = limits.excess(value);
+            if excess > crate::robot::LIMIT_TOLERANCE && worst.is_none_or(|w| excess > w.0) {
+                worst = Some((excess, joint, value, t));
+            }
+        }
+    }
+    worst.map(|(_, joint, value, t)| (joint, value, t))
+}
+
 fn too_short(span: crate::lang::source::Span, asked: f64, shortest: f64) -> Diagnostic {
     Diagnostic::error(
         Code::Duration,
@@ -741,43 +805,83 @@ fn too_short(span: crate::lang::source::Span, asked: f64, shortest: f64) -> Diag
 
 /// The diagnostic for a line that cannot be drawn.
 fn line_error(e: &LineError, span: crate::lang::source::Span, branch: &str) -> Diagnostic {
+    // `12 mm from its start`, or for a line that only turns the tool, `30 deg into its turn`.
+    let from_start = |at: &Place| {
+        if at.moves {
+            format!("{:.0} mm from its start", at.mm)
+        } else {
+            format!("{:.0} deg into its turn", rad_to_deg(at.rad))
+        }
+    };
+    let place = |at: &Place| {
+        if at.moves {
+            format!("{:.0} mm along this line", at.mm)
+        } else {
+            format!("{:.0} deg into the turn", rad_to_deg(at.rad))
+        }
+    };
     match e {
-        LineError::Unreachable { at_mm, error } => {
-            let (code, what) = match error {
-                IkError::JointLimit { joint, .. } => (Code::Limit, format!("takes joint {joint} past its limit")),
-                IkError::BranchUnavailable { .. } => (Code::Branch, format!("would have to leave branch {branch}")),
-                _ => (Code::Reach, "leaves the arm's reach".to_string()),
+        LineError::Unreachable { at, error } => {
+            let (code, what, help) = match error {
+                IkError::JointLimit { joint, limit, .. } => (
+                    Code::Limit,
+                    format!("takes joint {joint} past its limit"),
+                    format!(
+                        "joint {joint} reaches its limit of {} deg there, on branch {branch}",
+                        short(rad_to_deg(*limit))
+                    ),
+                ),
+                IkError::BranchUnavailable { .. } => (
+                    Code::Branch,
+                    format!("would have to leave branch {branch}"),
+                    format!("there, {error}"),
+                ),
+                _ => (
+                    Code::Reach,
+                    "leaves the arm's reach".to_string(),
+                    format!("there: {error}"),
+                ),
             };
-            let help = match error {
-                IkError::JointLimit { .. } | IkError::BranchUnavailable { miss: crate::robot::BranchMiss::JointLimit { .. }, .. } => {
-                    format!("there, {error}")
-                }
-                _ => format!("there: {error}"),
-            };
-            Diagnostic::error(code, span, format!("the line {what} {} mm from its start", short(*at_mm)))
-                .label(format!("{} mm along this line", short(*at_mm)))
+            Diagnostic::error(code, span, format!("the line {what} {}", from_start(at)))
+                .label(place(at))
                 .help(format!("{help}; move the target, or reach it with `moveJ`"))
         }
-        LineError::Singular { at_mm, which } => Diagnostic::error(
+        LineError::Singular { at, which } => Diagnostic::error(
             Code::Singularity,
             span,
-            format!("the line passes through the {which} singularity {} mm from its start", short(*at_mm)),
+            format!(
+                "the line passes through the {which} singularity {}",
+                from_start(at)
+            ),
         )
-        .label(format!("{} mm along this line", short(*at_mm)))
+        .label(place(at))
         .help(format!(
-            "joint speeds grow without bound at a singularity; move the line away from it ({}), or use `moveJ`",
-            match *which {
-                "wrist" => "joint 5 at ±90 deg",
-                "elbow" => "the elbow stretched straight",
-                _ => "the wrist centre over the base axis",
-            }
+            "joint speeds grow without bound at a singularity; move the line away from it ({}), \
+             or use `moveJ`",
+            singularity_words(which)
         )),
-        LineError::Jump { at_mm, joint } => Diagnostic::error(
+        LineError::Jump { at, joint, near } => Diagnostic::error(
             Code::Branch,
             span,
-            format!("joint {joint} would jump {} mm along the line", short(*at_mm)),
+            format!(
+                "the line would make joint {joint} jump at {}",
+                from_start(at)
+            ),
         )
-        .label("the configuration is not continuous here")
-        .help("the line crosses a change of configuration; reach the target with `moveJ`"),
+        .label(place(at))
+        .help(format!(
+            "the arm's configuration is not continuous there: the line passes by the {near} \
+             singularity ({}); move the line away from it, or reach the target with `moveJ`",
+            singularity_words(near)
+        )),
+    }
+}
+
+/// Where a singularity is, in words.
+fn singularity_words(which: &str) -> &'static str {
+    match which {
+        "wrist" => "joint 5 at ±90 deg",
+        "elbow" => "the elbow stretched straight",
+        _ => "the wrist centre over the base axis",
     }
 }

@@ -147,6 +147,27 @@ impl Spline {
         out
     }
 
+    /// Each joint's lowest and highest position over `per_piece` samples of every piece, with
+    /// their times: `(min, at, max, at)`. A spline through points can swing past them.
+    pub fn position_range(&self, per_piece: usize) -> [(f64, f64, f64, f64); DOF] {
+        let mut range = [(f64::INFINITY, 0.0, f64::NEG_INFINITY, 0.0); DOF];
+        for piece in &self.pieces {
+            for k in 0..=per_piece {
+                let t = piece.start + piece.duration * k as f64 / per_piece as f64;
+                let q = self.sample(t).q;
+                for (i, r) in range.iter_mut().enumerate() {
+                    if q[i] < r.0 {
+                        (r.0, r.1) = (q[i], t);
+                    }
+                    if q[i] > r.2 {
+                        (r.2, r.3) = (q[i], t);
+                    }
+                }
+            }
+        }
+        range
+    }
+
     /// The largest ratio of velocity, acceleration or jerk to its limit, over `per_piece`
     /// samples of every piece and every joint.
     pub fn peak_ratio(&self, limits: &[Limits; DOF], per_piece: usize) -> f64 {
