@@ -12,10 +12,12 @@
 
 mod cli_check;
 mod cli_kinematics;
+mod cli_plan;
 mod collision;
 mod common;
 mod corpus;
 mod euler;
 mod kinematics;
 mod language;
+mod plan;
 mod robustness;

@@ -34,7 +34,7 @@ pub(crate) struct PlanArgs {
     #[arg(long, value_name = "OUT")]
     csv: Option<PathBuf>,
     /// Samples per second in the CSV file.
-    #[arg(long, value_name = "HZ", default_value_t = 1000.0, value_parser = rate)]
+    #[arg(long, value_name = "HZ", default_value_t = 1000.0, value_parser = rate, requires = "csv")]
     rate: f64,
     /// Draw joint positions, velocities and accelerations with their limits to this SVG file.
     #[arg(long, value_name = "OUT.svg")]

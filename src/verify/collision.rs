@@ -65,8 +65,32 @@ pub struct Probe {
     /// How far the arm is from any hit, mm: the nearest pair's distance, or an intended contact's
     /// distance plus the depth it may reach. What conservative advancement steps by.
     pub margin: f64,
-    /// Pairs touching where they must not: `(depth mm, between)`.
-    pub hits: Vec<(f64, (String, String))>,
+    /// Pairs touching where they must not, deepest first.
+    pub hits: Vec<Contact>,
+}
+
+/// Two things touching where they must not.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Contact {
+    /// How far they overlap, mm.
+    pub depth: f64,
+    /// What the two things are, in words: the moving part first.
+    pub between: (String, String),
+    /// What kind of thing the moving part touches.
+    pub against: Against,
+}
+
+/// What a part of the arm can run into.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Against {
+    /// The table.
+    Table,
+    /// A scene obstacle.
+    Obstacle,
+    /// A block standing in the scene.
+    Block,
+    /// Another part of the arm (or the block it carries).
+    Arm,
 }
 
 /// The fixed world and the arm's shapes, ready for probing.
@@ -369,7 +393,8 @@ impl World {
             for (j, b) in moving.iter().enumerate().skip(i + 1) {
                 if self.may_touch(a.thing, b.thing) {
                     let bound = a.bounds.gap(&b.bounds);
-                    pairs.push((bound, Pair(a.thing, b.thing), i, Other::Moving(j)));
+                    // The part further out along the arm is the one that hits.
+                    pairs.push((bound, Pair(b.thing, a.thing), j, Other::Moving(i)));
                 }
             }
         }
@@ -416,7 +441,17 @@ impl World {
             if hit || (rule == Rule::Apart && distance < nearest) {
                 let between = (self.name(pair.0, blocks), self.name(pair.1, blocks));
                 if hit {
-                    probe.hits.push((-distance, between.clone()));
+                    let against = match pair.1 {
+                        Thing::Table => Against::Table,
+                        Thing::Obstacle(_) => Against::Obstacle,
+                        Thing::Block(_) => Against::Block,
+                        _ => Against::Arm,
+                    };
+                    probe.hits.push(Contact {
+                        depth: -distance,
+                        between: between.clone(),
+                        against,
+                    });
                 }
                 if rule == Rule::Apart && distance < nearest {
                     nearest = distance;
@@ -424,7 +459,7 @@ impl World {
                 }
             }
         }
-        probe.hits.sort_by(|x, y| y.0.total_cmp(&x.0));
+        probe.hits.sort_by(|x, y| y.depth.total_cmp(&x.depth));
         probe
     }
 
@@ -550,7 +585,7 @@ mod tests {
                     .is_some_and(|n| !n.between.0.contains("block"))
             );
             if hit {
-                assert!((probe.hits[0].0 - 2.0).abs() < 1e-6, "{probe:?}");
+                assert!((probe.hits[0].depth - 2.0).abs() < 1e-6, "{probe:?}");
             } else {
                 // The margin to a hit is the tolerance left.
                 assert!(
@@ -581,7 +616,7 @@ mod tests {
             probe
                 .hits
                 .iter()
-                .any(|(_, (a, b))| a == "suction cup" && b == "`cube`"),
+                .any(|h| h.between == ("suction cup".into(), "`cube`".into())),
             "{probe:?}"
         );
         assert!(probe.nearest.as_ref().is_some_and(|n| n.distance < 0.0));
@@ -602,8 +637,9 @@ mod tests {
             assert_eq!(!probe.hits.is_empty(), hit, "{sink}: {probe:?}");
             // The cup on the block is contact by design, not clearance.
             let nearest = probe.nearest.as_ref().map(|n| n.between.clone());
+            let cup_on_block = ("suction cup".to_string(), "block `b`".to_string());
             assert!(
-                nearest.is_some_and(|(a, _)| a != "suction cup"),
+                nearest.is_some_and(|pair| pair != cup_on_block),
                 "{probe:?}"
             );
         }
@@ -623,7 +659,7 @@ mod tests {
             probe
                 .hits
                 .iter()
-                .any(|(_, (a, b))| a == "forearm" && b == "block `b9`"),
+                .any(|h| h.between == ("forearm".into(), "block `b9`".into())),
             "{probe:?}"
         );
     }

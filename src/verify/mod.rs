@@ -14,7 +14,7 @@
 
 pub mod collision;
 
-use collision::{Nearest, Probe, World as Obstacles};
+use collision::{Against, Contact, Nearest, Probe, World as Obstacles};
 use nalgebra::Isometry3;
 
 use crate::diagnostic::{Code, Diagnostic, Diagnostics};
@@ -84,8 +84,12 @@ pub struct Report {
     pub probes: usize,
 }
 
-/// A collision: its deepest overlap (mm), and what touched first and when (s).
-type Hit = (f64, (String, String), f64);
+/// The first contact of a motion and when it happened (s).
+#[derive(Clone, Debug)]
+struct Hit {
+    contact: Contact,
+    time: f64,
+}
 
 /// The worst of something per instruction: `(amount, message, time)`.
 type Worst = Vec<Option<(f64, String, f64)>>;
@@ -306,7 +310,7 @@ fn collisions(
     let obstacles = Obstacles::new(robot, &mission.scene);
     let mut world = World::new(&mission.scene);
     let mut tool = Isometry3::identity();
-    let mut first_hit: Vec<Option<Hit>> = vec![None; mission.instructions.len()];
+    let mut first_hit: Vec<Option<(f64, Hit)>> = vec![None; mission.instructions.len()];
     let largest_block = mission
         .scene
         .blocks
@@ -356,11 +360,11 @@ fn collisions(
                     });
                 }
             }
-            if let Some((depth, between)) = probe.hits.into_iter().next() {
+            if let Some(contact) = probe.hits.into_iter().next() {
                 // The first contact says where; the deepest says how bad.
                 match &mut first_hit[seg.instruction] {
-                    Some(hit) => hit.0 = hit.0.max(depth),
-                    none => *none = Some((depth, between, time)),
+                    Some((deepest, _)) => *deepest = deepest.max(contact.depth),
+                    none => *none = Some((contact.depth, Hit { contact, time })),
                 }
             }
             (probe.margin, lowest)
@@ -401,24 +405,35 @@ fn collisions(
     report_hits(first_hit, mission, report);
 }
 
-/// One collision error per instruction, at its first contact.
-fn report_hits(first_hit: Vec<Option<Hit>>, mission: &Mission, report: &mut Report) {
+/// One collision error per instruction: where it first touched, and how deep it went.
+fn report_hits(first_hit: Vec<Option<(f64, Hit)>>, mission: &Mission, report: &mut Report) {
     for (i, hit) in first_hit.into_iter().enumerate() {
-        if let Some((depth, (a, b), time)) = hit {
-            let how = if depth > 0.0 {
-                format!(", up to {} mm deep", short(depth))
-            } else {
-                String::new()
-            };
-            report.diagnostics.push(at(
-                mission,
-                i,
-                Code::Collision,
-                format!("the {a} hits the {b} at t = {time:.3} s{how}"),
-                "during this motion".to_string(),
-                "move the target, pass round with `via` points, or raise the path".to_string(),
-            ));
-        }
+        let Some((deepest, Hit { contact, time })) = hit else {
+            continue;
+        };
+        let (a, b) = &contact.between;
+        let how = if deepest >= 0.05 {
+            format!(", up to {deepest:.1} mm deep")
+        } else {
+            String::new()
+        };
+        let help = match contact.against {
+            Against::Table => "raise the target or the path over the table".to_string(),
+            Against::Obstacle | Against::Block => {
+                format!("pass round the {b} with `via` points or higher, or move the target")
+            }
+            Against::Arm => "reach the target in another configuration (`conf`), or pass \
+                             through joint positions clear of each other with `via`"
+                .to_string(),
+        };
+        report.diagnostics.push(at(
+            mission,
+            i,
+            Code::Collision,
+            format!("the {a} hits the {b} at t = {time:.3} s{how}"),
+            "during this motion".to_string(),
+            help,
+        ));
     }
 }
 

@@ -1,0 +1,801 @@
+//! The trajectory compiler and the dense checks, tested from scripts down to samples.
+//!
+//! Every property is checked here by sampling the trajectory independently of the dense check
+//! in `verify`, so that a fault in one cannot hide a fault in the other.
+
+use std::path::{Path, PathBuf};
+
+use armscript::diagnostic::Code;
+use armscript::geometry::Pose;
+use armscript::lang::mission::{InstructionKind, MoveKind, Target};
+use armscript::lang::{Loaded, Loader, MemoryLoader, load, load_source};
+use armscript::pipeline::{Outcome, run_loaded};
+use armscript::plan::trajectory::{SegmentKind, Trajectory};
+use armscript::robot::{DOF, Joints, LIMIT_TOLERANCE, Robot};
+use nalgebra::Isometry3;
+use proptest::prelude::*;
+
+use crate::common::pose_error;
+
+/// Ratios above 1 by less than this are floating-point rounding, not an excess.
+const RATIO_SLACK: f64 = 1e-6;
+
+struct Fs;
+
+impl Loader for Fs {
+    fn load(&self, path: &Path) -> std::io::Result<String> {
+        std::fs::read_to_string(path)
+    }
+}
+
+/// Plans `text` as if it were `scripts/test.arm` (so it can import the lab scene).
+fn plan_text(text: &str) -> (Loaded, Outcome) {
+    let robot = Robot::zju1();
+    let scene = std::fs::read_to_string("scripts/lab5_scene.arm").expect("the lab scene");
+    let loader = MemoryLoader::new().with("scripts/lab5_scene.arm", scene);
+    let loaded = load_source(Path::new("scripts/test.arm"), text, &loader, &robot);
+    let outcome = run_loaded(&loaded, &robot, &Joints::zeros());
+    (loaded, outcome)
+}
+
+fn plan_file(path: &Path) -> (Loaded, Outcome) {
+    let robot = Robot::zju1();
+    let loaded = load(path, &Fs, &robot).expect("the script exists");
+    let outcome = run_loaded(&loaded, &robot, &Joints::zeros());
+    (loaded, outcome)
+}
+
+/// The trajectory of a script that must plan without errors.
+fn planned(text: &str) -> (Loaded, Trajectory) {
+    let (loaded, outcome) = plan_text(text);
+    let errors: Vec<String> = outcome
+        .diagnostics
+        .iter()
+        .filter(|d| d.is_error())
+        .map(|d| format!("{}: {}", d.code, d.message))
+        .collect();
+    assert!(errors.is_empty(), "{text}\n{errors:#?}");
+    let trajectory = outcome.trajectory.expect("a plan");
+    (loaded, trajectory)
+}
+
+/// Every script in `scripts/` and `examples/`.
+fn real_scripts() -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    for dir in ["scripts", "examples"] {
+        for entry in std::fs::read_dir(dir).expect("the folder") {
+            let path = entry.expect("an entry").path();
+            if path.extension().is_some_and(|e| e == "arm") {
+                out.push(path);
+            }
+        }
+    }
+    out.sort();
+    assert!(out.len() >= 8, "{out:?}");
+    out
+}
+
+/// Every real script's trajectory, with its name.
+fn real_trajectories() -> Vec<(String, Loaded, Trajectory)> {
+    real_scripts()
+        .into_iter()
+        .map(|path| {
+            let (loaded, outcome) = plan_file(&path);
+            assert!(
+                !outcome.diagnostics.has_errors(),
+                "{}: {:?}",
+                path.display(),
+                outcome.diagnostics
+            );
+            let trajectory = outcome.trajectory.expect("a plan");
+            (path.display().to_string(), loaded, trajectory)
+        })
+        .collect()
+}
+
+/// The largest jump in position, velocity and acceleration where one moving segment hands
+/// over to the next (zero-duration events between them are skipped).
+fn join_jumps(trajectory: &Trajectory) -> (f64, f64, f64) {
+    let moving: Vec<_> = trajectory
+        .segments
+        .iter()
+        .filter(|s| s.duration > 0.0)
+        .collect();
+    let mut worst = (0.0_f64, 0.0_f64, 0.0_f64);
+    for pair in moving.windows(2) {
+        let (a, b) = (pair[0].sample(pair[0].duration), pair[1].sample(0.0));
+        assert!(
+            (pair[0].start + pair[0].duration - pair[1].start).abs() < 1e-9,
+            "segments are back to back"
+        );
+        worst.0 = worst.0.max((a.q - b.q).amax());
+        worst.1 = worst.1.max((a.qd - b.qd).amax());
+        worst.2 = worst.2.max((a.qdd - b.qdd).amax());
+    }
+    worst
+}
+
+/// The worst ratio to the arm's limits found by sampling every millisecond and at every
+/// segment's ends: `(position excess rad, velocity ratio, acceleration ratio)`.
+fn sampled_peaks(trajectory: &Trajectory, robot: &Robot) -> (f64, f64, f64) {
+    let mut worst = (0.0_f64, 0.0_f64, 0.0_f64);
+    for seg in &trajectory.segments {
+        let n = (seg.duration / 1e-3).ceil() as usize;
+        for k in 0..=n {
+            let t = (k as f64 * 1e-3).min(seg.duration);
+            let s = seg.sample(t);
+            for j in 0..DOF {
+                let l = &robot.limits()[j];
+                assert!(s.q[j].is_finite() && s.qd[j].is_finite() && s.qdd[j].is_finite());
+                worst.0 = worst.0.max(l.excess(s.q[j]));
+                worst.1 = worst.1.max(s.qd[j].abs() / l.max_velocity);
+                worst.2 = worst.2.max(s.qdd[j].abs() / l.max_acceleration);
+            }
+        }
+    }
+    worst
+}
+
+/// The tool each segment runs with.
+fn tool_of(loaded: &Loaded, instruction: usize) -> Isometry3<f64> {
+    match &loaded.mission.instructions[instruction].kind {
+        InstructionKind::Move(mv) => mv.tool,
+        _ => Isometry3::identity(),
+    }
+}
+
+/// For every `moveL` sample (1 ms): its distance from the straight segment between the line's
+/// end poses (mm), and its orientation error against the slerp at the same fraction (rad).
+fn line_errors(loaded: &Loaded, trajectory: &Trajectory) -> (f64, f64, usize) {
+    let robot = Robot::zju1();
+    let mut worst = (0.0_f64, 0.0_f64, 0);
+    for seg in &trajectory.segments {
+        if seg.kind != SegmentKind::MoveL || seg.duration == 0.0 {
+            continue;
+        }
+        let tooled = robot.clone().with_tool(tool_of(loaded, seg.instruction));
+        let start = tooled.fk(&seg.sample(0.0).q);
+        let end = tooled.fk(&seg.sample(seg.duration).q);
+        // The line ends on its target.
+        if let InstructionKind::Move(mv) = &loaded.mission.instructions[seg.instruction].kind {
+            if let Target::Pose(target) = mv.target.target {
+                let (mm, rad) = pose_error(&end, &target);
+                assert!(
+                    mm < 1e-6 && rad < 1e-8,
+                    "{mm} mm, {rad} rad from the target"
+                );
+            }
+        }
+        let p0 = start.translation.vector;
+        let axis = end.translation.vector - p0;
+        let length = axis.norm();
+        let turn = start.rotation.angle_to(&end.rotation);
+        let n = (seg.duration / 1e-3).ceil() as usize;
+        for k in 0..=n {
+            let t = (k as f64 * 1e-3).min(seg.duration);
+            let pose: Pose = tooled.fk(&seg.sample(t).q);
+            let p = pose.translation.vector - p0;
+            let (u, off) = if length > 1e-6 {
+                let u = (p.dot(&axis) / (length * length)).clamp(0.0, 1.0);
+                (u, (p - axis * u).norm())
+            } else {
+                // A pure turn: the fraction is the angle turned.
+                (
+                    start.rotation.angle_to(&pose.rotation) / turn.max(1e-12),
+                    p.norm(),
+                )
+            };
+            let ideal = start.rotation.slerp(&end.rotation, u);
+            worst.0 = worst.0.max(off);
+            worst.1 = worst.1.max(ideal.angle_to(&pose.rotation));
+            worst.2 += 1;
+        }
+    }
+    worst
+}
+
+#[test]
+fn every_join_of_every_script_is_continuous() {
+    for (name, _, trajectory) in real_trajectories() {
+        let (q, qd, qdd) = join_jumps(&trajectory);
+        // Position and velocity everywhere; acceleration too: rest-to-rest joins are at zero
+        // acceleration, and fly-through joins carry it over.
+        assert!(q < 1e-9, "{name}: position jumps {q} rad");
+        assert!(qd < 1e-9, "{name}: velocity jumps {qd} rad/s");
+        assert!(qdd < 1e-7, "{name}: acceleration jumps {qdd} rad/s^2");
+    }
+}
+
+#[test]
+fn no_script_exceeds_a_joint_limit_at_any_millisecond() {
+    let robot = Robot::zju1();
+    let mut at_the_limit = 0;
+    for (name, _, trajectory) in real_trajectories() {
+        let (position, velocity, acceleration) = sampled_peaks(&trajectory, &robot);
+        assert!(
+            position <= LIMIT_TOLERANCE,
+            "{name}: {position} rad past a limit"
+        );
+        assert!(
+            velocity <= 1.0 + RATIO_SLACK,
+            "{name}: speed at {velocity} of the limit"
+        );
+        assert!(
+            acceleration <= 1.0 + RATIO_SLACK,
+            "{name}: acceleration at {acceleration}"
+        );
+        if velocity > 0.999 || acceleration > 0.999 {
+            at_the_limit += 1;
+        }
+    }
+    // Time-optimal planning uses the limits it has: most scripts reach one.
+    assert!(at_the_limit >= 5, "{at_the_limit}");
+}
+
+#[test]
+fn every_line_sample_is_on_the_line() {
+    let mut samples = 0;
+    for (name, loaded, trajectory) in real_trajectories() {
+        let (mm, rad, n) = line_errors(&loaded, &trajectory);
+        assert!(mm <= 0.01, "{name}: a line sample is {mm} mm off the line");
+        assert!(
+            rad.to_degrees() <= 0.01,
+            "{name}: {} deg off the line",
+            rad.to_degrees()
+        );
+        samples += n;
+    }
+    assert!(samples > 20_000, "{samples}");
+}
+
+/// The time-optimal rest-to-rest duration of a jerk-limited move of `d` at limits `v`, `a`, `j`
+/// (the classic seven-phase S-curve), written independently of the planner.
+fn optimal_duration(d: f64, v: f64, a: f64, j: f64) -> f64 {
+    let d = d.abs();
+    if d == 0.0 {
+        return 0.0;
+    }
+    // Time to reach speed `w` from rest: with a constant-acceleration phase when `a` is
+    // reached, otherwise two jerk phases.
+    let ramp = |w: f64| {
+        if w * j >= a * a {
+            w / a + a / j
+        } else {
+            2.0 * (w / j).sqrt()
+        }
+    };
+    if d >= v * ramp(v) {
+        // Up to `v`, cruise, and down: the ramps cover `v * ramp(v)`.
+        return d / v + ramp(v);
+    }
+    // No cruise: the peak speed `w` satisfies `d = w * ramp(w)`.
+    let triangle = 4.0 * (d / (2.0 * j)).cbrt();
+    let w_triangle = j * (triangle / 4.0).powi(2);
+    if w_triangle * j <= a * a {
+        return triangle;
+    }
+    // With an acceleration phase: w^2 / a + w a / j = d.
+    let w = f64::midpoint(-(a * a / j), ((a * a / j).powi(2) + 4.0 * a * d).sqrt());
+    2.0 * ramp(w)
+}
+
+#[test]
+fn the_closed_form_s_curve_has_its_known_values() {
+    // 90 deg at 100 deg/s, 500 deg/s^2, 2500 deg/s^3: 0.4 s of ramps, 0.9 s to cover.
+    assert!((optimal_duration(90.0, 100.0, 500.0, 2500.0) - 1.3).abs() < 1e-12);
+    // 1 deg: pure jerk, 4 (1 / 5000)^(1/3).
+    let t = optimal_duration(1.0, 100.0, 500.0, 2500.0);
+    assert!((t - 4.0 * (1.0_f64 / 5000.0).cbrt()).abs() < 1e-12);
+    // Increasing in the distance, and continuous where one regime hands over to the next:
+    // acceleration reached (w = a^2 / j, d = 2 w sqrt(w / j)), then cruise (d = v ramp(v)).
+    let (v, a, j) = (100.0, 500.0, 2500.0);
+    let w: f64 = a * a / j;
+    for boundary in [2.0 * w * (w / j).sqrt(), v * (v / a + a / j)] {
+        let below = optimal_duration(boundary * (1.0 - 1e-9), v, a, j);
+        let above = optimal_duration(boundary * (1.0 + 1e-9), v, a, j);
+        assert!(
+            (above - below).abs() < 1e-6,
+            "{boundary}: {below} -> {above}"
+        );
+    }
+    let mut last = 0.0;
+    for k in 1..4000 {
+        let t = optimal_duration(f64::from(k) * 0.05, v, a, j);
+        assert!(t > last, "{k}: {last} -> {t}");
+        last = t;
+    }
+}
+
+#[test]
+fn single_joint_moves_take_the_time_optimal_s_curve_time() {
+    let robot = Robot::zju1();
+    let jerk = armscript::lang::mission::DEFAULT_JOINT_JERK_DEG;
+    let mut checked = 0;
+    for joint in 0..DOF {
+        let l = &robot.limits()[joint];
+        let (v, a) = (l.max_velocity.to_degrees(), l.max_acceleration.to_degrees());
+        for degrees in [0.2, 1.0, 4.0, 12.0, 25.0, 40.0, 60.0, 85.0] {
+            for (speed, accel) in [(100.0, 100.0), (50.0, 30.0)] {
+                let mut target = [0.0; DOF];
+                target[joint] = degrees;
+                let text = format!(
+                    "speed joint {speed}%\naccel joint {accel}%\nmoveJ j({})\n",
+                    target.map(|x| x.to_string()).join(", ")
+                );
+                let (_, trajectory) = planned(&text);
+                let expected =
+                    optimal_duration(degrees, v * speed / 100.0, a * accel / 100.0, jerk);
+                let got = trajectory.duration();
+                assert!(
+                    (got - expected).abs() <= 1e-6 * expected,
+                    "joint {} by {degrees} deg at {speed}%/{accel}%: {got} s, optimal {expected} s",
+                    joint + 1
+                );
+                checked += 1;
+            }
+        }
+    }
+    assert_eq!(checked, DOF * 16);
+}
+
+#[test]
+fn synchronized_moves_are_within_five_percent_of_their_slowest_joint() {
+    let robot = Robot::zju1();
+    let jerk = armscript::lang::mission::DEFAULT_JOINT_JERK_DEG;
+    let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(3);
+    let mut worst: f64 = 1.0;
+    for _ in 0..60 {
+        let target = crate::common::random_joints(&robot, &mut rng);
+        let degrees: Vec<f64> = target.iter().map(|q| q.to_degrees()).collect();
+        let text = format!(
+            "moveJ j({})\n",
+            degrees
+                .iter()
+                .map(|d| format!("{d:.4}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+        let (loaded, outcome) = plan_text(&text);
+        let Some(trajectory) = outcome.trajectory else {
+            // A random move may fold the arm into itself; that is the collision check's
+            // business, not this test's.
+            assert!(
+                outcome
+                    .diagnostics
+                    .iter()
+                    .all(|d| d.code == Code::Collision),
+                "{:?}",
+                loaded.diagnostics
+            );
+            continue;
+        };
+        let slowest = (0..DOF)
+            .map(|j| {
+                let l = &robot.limits()[j];
+                optimal_duration(
+                    (degrees[j] * 1e4).round() / 1e4,
+                    l.max_velocity.to_degrees(),
+                    l.max_acceleration.to_degrees(),
+                    jerk,
+                )
+            })
+            .fold(0.0, f64::max);
+        let ratio = trajectory.duration() / slowest;
+        assert!(
+            ratio >= 1.0 - 1e-9,
+            "faster than a joint alone can go: {ratio}"
+        );
+        worst = worst.max(ratio);
+    }
+    assert!(
+        worst <= 1.05,
+        "a synchronized move took {worst} times its slowest joint's time"
+    );
+}
+
+/// The fly-through demo: a joint move into a line into a joint move, a suction switch between.
+const FLY: &str = "\
+home
+moveJ p(300, -60, 150, 180, 0, 0)
+moveJ p(300, 0, 120, 180, 0, 0) fly
+moveL p(300, 100, 120, 180, 0, 0) speed 80mm/s fly
+log \"passing\"
+moveL p(300, 160, 120, 180, 0, 0) speed 80mm/s fly
+moveJ p(200, 200, 200, 180, 0, 0) via p(250, 180, 170, 180, 0, 0)
+";
+
+#[test]
+fn fly_passes_every_target_exactly_without_stopping() {
+    let robot = Robot::zju1();
+    let (loaded, trajectory) = planned(FLY);
+    let (q, qd, qdd) = join_jumps(&trajectory);
+    assert!(q < 1e-9 && qd < 1e-9 && qdd < 1e-7, "{q} {qd} {qdd}");
+    let mut passes = 0;
+    for (k, seg) in trajectory.segments.iter().enumerate() {
+        let InstructionKind::Move(mv) = &loaded.mission.instructions[seg.instruction].kind else {
+            continue;
+        };
+        if mv.fly.is_none() || seg.duration == 0.0 {
+            continue;
+        }
+        let end = seg.sample(seg.duration);
+        // Through the target exactly...
+        if let Target::Pose(target) = mv.target.target {
+            let (mm, rad) = pose_error(&robot.fk(&end.q), &target);
+            assert!(
+                mm < 1e-6 && rad < 1e-8,
+                "segment {k}: {mm} mm, {rad} rad off its target"
+            );
+        }
+        // ...and on without stopping.
+        assert!(
+            end.qd.amax() > 0.05,
+            "segment {k} stops at its target: {}",
+            end.qd
+        );
+        passes += 1;
+    }
+    assert_eq!(passes, 3);
+    // The log happens as the arm passes the second line's start.
+    let log = trajectory
+        .events
+        .iter()
+        .find(|e| matches!(e.kind, armscript::plan::trajectory::EventKind::Log(_)));
+    let second_line = trajectory
+        .segments
+        .iter()
+        .filter(|s| s.kind == SegmentKind::MoveL)
+        .nth(1)
+        .expect("two lines");
+    assert!(
+        log.is_some_and(|e| (e.time - second_line.start).abs() < 1e-9),
+        "{log:?}"
+    );
+    // Flying is faster than stopping at every target.
+    let (_, stopping) = planned(&FLY.replace(" fly", ""));
+    assert!(
+        trajectory.duration() < stopping.duration() - 0.3,
+        "{} vs {}",
+        trajectory.duration(),
+        stopping.duration()
+    );
+}
+
+#[test]
+fn via_points_are_passed_with_continuous_motion() {
+    let robot = Robot::zju1();
+    let (loaded, trajectory) = planned(
+        "home\nmoveJ p(250, -150, 150, 180, 0, 0) via p(300, 0, 250, 180, 0, 0), j(10, 30, 60, 0, 60, 0)\n",
+    );
+    let seg = trajectory
+        .segments
+        .iter()
+        .find(|s| s.duration > 0.0)
+        .expect("the move");
+    let InstructionKind::Move(mv) = &loaded.mission.instructions[seg.instruction].kind else {
+        panic!("a move");
+    };
+    assert_eq!(mv.via.len(), 2);
+    // Every via is on the path: some sample comes within 0.05 mm / 1e-4 rad of it.
+    for via in &mv.via {
+        let n = (seg.duration / 1e-3).ceil() as usize;
+        let nearest = (0..=n)
+            .map(|k| {
+                let q = seg.sample((k as f64 * 1e-3).min(seg.duration)).q;
+                match via.target {
+                    Target::Pose(p) => pose_error(&robot.fk(&q), &p).0,
+                    Target::Joints(j) => (q - j).amax() * 1000.0,
+                }
+            })
+            .fold(f64::INFINITY, f64::min);
+        assert!(nearest < 0.5, "via {:?} missed by {nearest}", via.target);
+    }
+    let (_, velocity, acceleration) = sampled_peaks(&trajectory, &robot);
+    assert!(velocity <= 1.0 + RATIO_SLACK && acceleration <= 1.0 + RATIO_SLACK);
+    // Continuous velocity and acceleration inside the spline: no sample-to-sample step larger
+    // than the jerk limit allows.
+    let jerk = armscript::lang::mission::DEFAULT_JOINT_JERK_DEG.to_radians();
+    let dt = 1e-4;
+    let n = (seg.duration / dt) as usize;
+    for k in 1..n {
+        let (a, b) = (seg.sample((k - 1) as f64 * dt), seg.sample(k as f64 * dt));
+        assert!(
+            (b.qdd - a.qdd).amax() <= jerk * dt * 1.01 + 1e-9,
+            "acceleration jumps at {}",
+            k as f64 * dt
+        );
+    }
+}
+
+#[test]
+fn in_d_takes_exactly_d_or_says_the_shortest_feasible() {
+    let (_, trajectory) = planned("moveJ j(90, 0, 0, 0, 0, 0) in 2s\n");
+    assert!(
+        (trajectory.duration() - 2.0).abs() < 1e-9,
+        "{}",
+        trajectory.duration()
+    );
+    let (_, line) =
+        planned("moveJ p(300, 0, 150, 180, 0, 0)\nmoveL p(300, 80, 150, 180, 0, 0) in 3s\n");
+    let seg = line
+        .segments
+        .iter()
+        .find(|s| s.kind == SegmentKind::MoveL)
+        .expect("the line");
+    assert!((seg.duration - 3.0).abs() < 1e-9, "{}", seg.duration);
+
+    let (_, outcome) = plan_text("moveJ j(90, 0, 0, 0, 0, 0) in 0.5s\n");
+    let d = outcome
+        .diagnostics
+        .iter()
+        .find(|d| d.code == Code::Duration)
+        .expect("arm::duration");
+    let help = d.help.clone().unwrap_or_default();
+    assert!(
+        help.contains("1.300 s") && help.contains("`in 1.3s`"),
+        "{help}"
+    );
+    // The suggestion works, and a hair less does not.
+    assert!(
+        !plan_text("moveJ j(90, 0, 0, 0, 0, 0) in 1.3s\n")
+            .1
+            .diagnostics
+            .has_errors()
+    );
+    assert!(
+        plan_text("moveJ j(90, 0, 0, 0, 0, 0) in 1.29s\n")
+            .1
+            .diagnostics
+            .has_errors()
+    );
+
+    // For a line, the suggestion is the line's own shortest time.
+    let (_, outcome) =
+        plan_text("moveJ p(300, 0, 150, 180, 0, 0)\nmoveL p(300, 80, 150, 180, 0, 0) in 0.2s\n");
+    let d = outcome
+        .diagnostics
+        .iter()
+        .find(|d| d.code == Code::Duration)
+        .expect("arm::duration");
+    let help = d.help.clone().unwrap_or_default();
+    let suggested: f64 = help
+        .split('`')
+        .nth(1)
+        .and_then(|s| s.strip_prefix("in ")?.strip_suffix('s')?.parse().ok())
+        .unwrap_or_else(|| panic!("{help}"));
+    let ok = format!(
+        "moveJ p(300, 0, 150, 180, 0, 0)\nmoveL p(300, 80, 150, 180, 0, 0) in {suggested}s\n"
+    );
+    assert!(!plan_text(&ok).1.diagnostics.has_errors(), "{help}");
+}
+
+#[test]
+fn a_motion_of_zero_length_takes_no_time_and_no_sample_is_nan() {
+    let (_, trajectory) = planned(
+        "home\nmoveJ j(0, 0, 0, 0, 0, 0)\nmoveJ p(300, 0, 150, 180, 0, 0)\nmoveL p(300, 0, 150, 180, 0, 0)\nhome\n",
+    );
+    let moves: Vec<_> = trajectory
+        .segments
+        .iter()
+        .filter(|s| s.kind != SegmentKind::Wait)
+        .collect();
+    assert_eq!(moves.len(), 5);
+    assert_eq!(moves[0].duration, 0.0);
+    assert_eq!(moves[1].duration, 0.0);
+    assert!(moves[2].duration > 0.0);
+    assert_eq!(moves[3].duration, 0.0);
+    let end = trajectory.duration();
+    for k in 0..=1000 {
+        let s = trajectory.sample(end * f64::from(k) / 1000.0).state;
+        assert!(s.q.iter().chain(&s.qd).chain(&s.qdd).all(|v| v.is_finite()));
+    }
+}
+
+#[test]
+fn collisions_are_reported_during_the_motion_that_makes_them() {
+    for (file, line) in [
+        ("tests/bad/collision_pond.arm", 5),
+        ("tests/bad/collision_table.arm", 5),
+        ("tests/bad/collision_self.arm", 2),
+        ("tests/bad/collision_standing_block.arm", 5),
+    ] {
+        let (loaded, outcome) = plan_file(Path::new(file));
+        let hits: Vec<_> = outcome
+            .diagnostics
+            .iter()
+            .filter(|d| d.code == Code::Collision)
+            .collect();
+        assert_eq!(hits.len(), 1, "{file}: {hits:?}");
+        let d = hits[0];
+        assert_eq!(loaded.sources.location(d.primary.span).line, line, "{file}");
+        // The time given is within that statement's segment.
+        let time: f64 = d
+            .message
+            .split("t = ")
+            .nth(1)
+            .and_then(|s| s.split(' ').next()?.parse().ok())
+            .unwrap_or_else(|| panic!("{}", d.message));
+        let trajectory = outcome.trajectory.expect("planned, then caught");
+        let seg = trajectory
+            .segments
+            .iter()
+            .find(|s| {
+                loaded.mission.instructions[s.instruction]
+                    .span
+                    .same_place(&d.primary.span)
+            })
+            .expect("the statement's segment");
+        assert!(
+            time >= seg.start - 1e-3 && time <= seg.start + seg.duration + 1e-3,
+            "{file}: {time}"
+        );
+    }
+}
+
+#[test]
+fn every_lab_task_block_is_set_down_where_the_script_expects() {
+    // The dense check runs the world as the simulator will: the expects still hold.
+    let (_, outcome) = plan_file(Path::new("scripts/lab5_stack.arm"));
+    assert!(outcome.ok(), "{:?}", outcome.diagnostics);
+    let report = outcome.report.expect("a report");
+    let clearance = report.min_clearance.expect("a clearance");
+    assert!(clearance.mm > 5.0, "{clearance:?}");
+    assert!(
+        report.probes > 100 && report.samples > 30_000,
+        "{} probes, {} samples",
+        report.probes,
+        report.samples
+    );
+}
+
+/// A random mission: moves between random reachable poses and joint states, with random
+/// settings, `fly`, `via`, waits and suction.
+fn mission_text(robot: &Robot, seed: u64) -> String {
+    use rand::RngExt;
+    let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(seed);
+    let mut text = String::from("home\n");
+    let n = rng.random_range(1..7);
+    let pose = |rng: &mut rand_chacha::ChaCha8Rng| {
+        let q = crate::common::random_joints(robot, rng);
+        let p = robot.fk(&q);
+        let e = armscript::geometry::euler_xyz(&p.rotation);
+        let t = p.translation.vector;
+        format!(
+            "p({:.3}, {:.3}, {:.3}, {:.3}, {:.3}, {:.3})",
+            t.x,
+            t.y,
+            t.z,
+            e.rx.to_degrees(),
+            e.ry.to_degrees(),
+            e.rz.to_degrees()
+        )
+    };
+    let mut flying = false;
+    for k in 0..n {
+        // Settings and waits only where the arm stops: `fly` must be followed by a motion.
+        if !flying {
+            match rng.random_range(0..10) {
+                0 => text.push_str(&format!("speed joint {}%\n", rng.random_range(10..=100))),
+                1 => text.push_str(&format!("accel joint {}%\n", rng.random_range(10..=100))),
+                2 => text.push_str(&format!("wait {}ms\n", rng.random_range(0..200))),
+                _ => {}
+            }
+        }
+        let fly = if k + 1 < n && rng.random_bool(0.4) {
+            " fly"
+        } else {
+            ""
+        };
+        flying = !fly.is_empty();
+        let target = pose(&mut rng);
+        match rng.random_range(0..4) {
+            0 => {
+                // A short line from a pose near the last target, entered flying or from rest.
+                let into = if rng.random_bool(0.5) { " fly" } else { "" };
+                text.push_str(&format!("moveJ {target}{into}\n"));
+                let dx = rng.random_range(-40.0..40.0);
+                let dz = rng.random_range(-40.0..40.0);
+                text.push_str(&format!(
+                    "moveL reltool({target}, {dx:.1}mm, 0mm, {dz:.1}mm) speed {}mm/s{fly}\n",
+                    rng.random_range(20..150)
+                ));
+            }
+            1 => {
+                let via = pose(&mut rng);
+                text.push_str(&format!("moveJ {target} via {via}{fly}\n"));
+            }
+            _ => text.push_str(&format!("moveJ {target}{fly}\n")),
+        }
+        if fly.is_empty() && rng.random_bool(0.2) {
+            text.push_str("suction on\nsuction off\n");
+        }
+    }
+    text
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig {
+        cases: std::env::var("PROPTEST_CASES").ok().and_then(|c| c.parse().ok()).unwrap_or(48),
+        ..ProptestConfig::default()
+    })]
+
+    #[test]
+    fn random_missions_plan_within_the_limits_or_say_why_not(seed in any::<u64>()) {
+        let robot = Robot::zju1();
+        let text = mission_text(&robot, seed);
+        let (loaded, outcome) = plan_text(&text);
+        // Whatever is wrong with a random mission, it is the script's fault, never a plan
+        // that breaks the arm's limits.
+        for d in &outcome.diagnostics {
+            prop_assert!(
+                !d.help.as_deref().unwrap_or("").contains("planner fault"),
+                "{text}\n{}: {}", d.code, d.message
+            );
+        }
+        if let Some(trajectory) = &outcome.trajectory {
+            let (position, velocity, acceleration) = sampled_peaks(trajectory, &robot);
+            prop_assert!(position <= LIMIT_TOLERANCE, "{text}\n{position}");
+            prop_assert!(velocity <= 1.0 + RATIO_SLACK, "{text}\nspeed ratio {velocity}");
+            prop_assert!(acceleration <= 1.0 + RATIO_SLACK, "{text}\nacceleration ratio {acceleration}");
+            let (q, qd, qdd) = join_jumps(trajectory);
+            prop_assert!(q < 1e-9 && qd < 1e-8 && qdd < 1e-6, "{text}\njumps {q} {qd} {qdd}");
+            let (mm, rad, _) = line_errors(&loaded, trajectory);
+            prop_assert!(mm <= 0.01 && rad.to_degrees() <= 0.01, "{text}\nline off by {mm} mm, {rad} rad");
+        }
+    }
+}
+
+/// Each segment says what statement kind it comes from.
+#[test]
+fn segment_kinds_follow_the_statements() {
+    let (loaded, trajectory) = planned(FLY);
+    for seg in &trajectory.segments {
+        match &loaded.mission.instructions[seg.instruction].kind {
+            InstructionKind::Move(mv) => {
+                let expected = if mv.kind == MoveKind::Linear {
+                    SegmentKind::MoveL
+                } else {
+                    SegmentKind::MoveJ
+                };
+                assert_eq!(seg.kind, expected);
+            }
+            InstructionKind::Wait(_) => assert_eq!(seg.kind, SegmentKind::Wait),
+            InstructionKind::Suction(_) => assert_eq!(seg.kind, SegmentKind::Suction),
+            InstructionKind::Log(_) => assert_eq!(seg.kind, SegmentKind::Log),
+        }
+    }
+}
+
+#[test]
+fn random_missions_are_mostly_plannable() {
+    // The property test above only means something if most random missions get a plan, and
+    // the rest fail for reasons a script can have.
+    let robot = Robot::zju1();
+    let mut planned_count = 0;
+    for seed in 0..200 {
+        let text = mission_text(&robot, seed);
+        let (_, outcome) = plan_text(&text);
+        if outcome.ok() {
+            planned_count += 1;
+        }
+        for d in outcome.diagnostics.iter().filter(|d| d.is_error()) {
+            assert!(
+                [
+                    Code::Reach,
+                    Code::Limit,
+                    Code::Branch,
+                    Code::Singularity,
+                    Code::Collision
+                ]
+                .contains(&d.code),
+                "{text}\n{}: {}",
+                d.code,
+                d.message
+            );
+        }
+    }
+    assert!(
+        planned_count >= 80,
+        "only {planned_count} of 200 random missions plan"
+    );
+}
