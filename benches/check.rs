@@ -12,23 +12,9 @@ use armscript::lang::{MemoryLoader, load_source};
 use armscript::robot::{Joints, Robot};
 use criterion::{Criterion, criterion_group, criterion_main};
 
-/// A script of `n` motions: joint moves and short lines around a ring of reachable poses,
-/// the yaw stepping through -30..30 deg.
-pub fn generated_script(n: usize) -> String {
-    let mut text = String::from("table z 0mm\nspeed linear 80mm/s\nhome\n");
-    for k in 1..n {
-        let a = (k % 36) as f64 * 10.0;
-        let (s, c) = a.to_radians().sin_cos();
-        let (x, y) = (300.0 + 30.0 * c, 30.0 * s);
-        let yaw = (k % 7) as f64 * 10.0 - 30.0;
-        if k % 2 == 0 {
-            text.push_str(&format!("moveJ p({x:.1}, {y:.1}, 180, 180, 0, {yaw})\n"));
-        } else {
-            text.push_str(&format!("moveL p({x:.1}, {y:.1}, 160, 180, 0, {yaw})\n"));
-        }
-    }
-    text
-}
+mod generated;
+
+use generated::generated_script;
 
 fn run(robot: &Robot, loader: &MemoryLoader, path: &str, text: &str) -> usize {
     let loaded = load_source(Path::new(path), text, loader, robot);

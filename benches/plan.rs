@@ -1,0 +1,65 @@
+//! Planning and the dense checks: the lab task, and generated missions of 1,000 and 10,000
+//! motions (to show the cost grows linearly with the mission). Target: the lab task's plan and
+//! dense check under 50 ms.
+
+// A benchmark that cannot set up should stop loudly.
+#![allow(clippy::expect_used, clippy::format_push_string)]
+
+mod generated;
+
+use std::hint::black_box;
+use std::path::Path;
+
+use armscript::check::check;
+use armscript::lang::{Loaded, MemoryLoader, load_source};
+use armscript::pipeline;
+use armscript::plan::plan;
+use armscript::robot::{Joints, Robot};
+use armscript::verify::verify;
+use criterion::{Criterion, criterion_group, criterion_main};
+use generated::generated_script;
+
+fn loaded(robot: &Robot, path: &str, text: &str) -> Loaded {
+    let scene = std::fs::read_to_string("scripts/lab5_scene.arm").expect("the lab scene");
+    let loader = MemoryLoader::new().with("scripts/lab5_scene.arm", scene);
+    let loaded = load_source(Path::new(path), text, &loader, robot);
+    assert!(loaded.diagnostics.is_empty(), "{:?}", loaded.diagnostics);
+    loaded
+}
+
+fn benches(c: &mut Criterion) {
+    let robot = Robot::zju1();
+    let stack = std::fs::read_to_string("scripts/lab5_stack.arm").expect("the lab task");
+    let lab = loaded(&robot, "scripts/lab5_stack.arm", &stack);
+    let start = Joints::zeros();
+    assert!(pipeline::run(&lab.mission, &robot, &start).ok());
+
+    let checked = check(&lab.mission, &robot, &start);
+    let steps = checked.complete_steps().expect("the lab task checks");
+    c.bench_function("plan_lab5_stack", |b| {
+        b.iter(|| plan(black_box(&lab.mission), &steps, &robot).expect("plans"));
+    });
+    let trajectory = plan(&lab.mission, &steps, &robot).expect("plans");
+    c.bench_function("verify_lab5_stack", |b| {
+        b.iter(|| verify(black_box(&trajectory), &lab.mission, &robot));
+    });
+    // What `arm check` does after parsing: static checks, plan, dense checks.
+    c.bench_function("check_plan_verify_lab5_stack", |b| {
+        b.iter(|| pipeline::run(black_box(&lab.mission), &robot, &start));
+    });
+
+    let mut group = c.benchmark_group("check_plan_verify_generated");
+    group.sample_size(10);
+    for n in [1_000, 10_000] {
+        let big = loaded(&robot, "big.arm", &generated_script(n));
+        let outcome = pipeline::run(&big.mission, &robot, &start);
+        assert!(outcome.ok(), "{:?}", outcome.diagnostics);
+        group.bench_function(format!("{n}_motions"), |b| {
+            b.iter(|| pipeline::run(black_box(&big.mission), &robot, &start));
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(plan_benches, benches);
+criterion_main!(plan_benches);
