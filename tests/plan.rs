@@ -507,6 +507,17 @@ fn via_points_are_passed_with_continuous_motion() {
     }
 }
 
+/// The help of the `arm::duration` error `text` must get.
+fn duration_help(text: &str) -> String {
+    let (_, outcome) = plan_text(text);
+    let d = outcome
+        .diagnostics
+        .iter()
+        .find(|d| d.code == Code::Duration)
+        .unwrap_or_else(|| panic!("no arm::duration for {text}"));
+    d.help.clone().unwrap_or_default()
+}
+
 #[test]
 fn in_d_takes_exactly_d_or_says_the_shortest_feasible() {
     let (_, trajectory) = planned("moveJ j(90, 0, 0, 0, 0, 0) in 2s\n");
@@ -524,13 +535,7 @@ fn in_d_takes_exactly_d_or_says_the_shortest_feasible() {
         .expect("the line");
     assert!((seg.duration - 3.0).abs() < 1e-9, "{}", seg.duration);
 
-    let (_, outcome) = plan_text("moveJ j(90, 0, 0, 0, 0, 0) in 0.5s\n");
-    let d = outcome
-        .diagnostics
-        .iter()
-        .find(|d| d.code == Code::Duration)
-        .expect("arm::duration");
-    let help = d.help.clone().unwrap_or_default();
+    let help = duration_help("moveJ j(90, 0, 0, 0, 0, 0) in 0.5s\n");
     assert!(
         help.contains("1.300 s") && help.contains("`in 1.3s`"),
         "{help}"
@@ -550,14 +555,9 @@ fn in_d_takes_exactly_d_or_says_the_shortest_feasible() {
     );
 
     // For a line, the suggestion is the line's own shortest time.
-    let (_, outcome) =
-        plan_text("moveJ p(300, 0, 150, 180, 0, 0)\nmoveL p(300, 80, 150, 180, 0, 0) in 0.2s\n");
-    let d = outcome
-        .diagnostics
-        .iter()
-        .find(|d| d.code == Code::Duration)
-        .expect("arm::duration");
-    let help = d.help.clone().unwrap_or_default();
+    let help = duration_help(
+        "moveJ p(300, 0, 150, 180, 0, 0)\nmoveL p(300, 80, 150, 180, 0, 0) in 0.2s\n",
+    );
     let suggested: f64 = help
         .split('`')
         .nth(1)

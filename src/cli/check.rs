@@ -8,7 +8,7 @@ use clap::{Args, ValueEnum};
 use serde_json::json;
 
 use super::Failure;
-use super::output::{print, print_json, stdout_style};
+use super::output::{plural, print, print_json, stdout_style};
 use crate::diagnostic::Diagnostic;
 use crate::diagnostic::render::{render, to_json};
 use crate::lang::mission::Mission;
@@ -211,11 +211,10 @@ fn text_report(
             }
         }
         if !unreadable.is_empty() {
-            let n = unreadable.len();
             let _ = write!(
                 text,
-                "; {n} file{} could not be read",
-                if n == 1 { "" } else { "s" }
+                "; {} could not be read",
+                plural(unreadable.len(), "file")
             );
         }
         text.push('\n');
@@ -239,7 +238,6 @@ fn summary(
     errors: usize,
     warnings: usize,
 ) -> String {
-    let plural = |n: usize, word: &str| format!("{n} {word}{}", if n == 1 { "" } else { "s" });
     let what = match files {
         [one] => one.display().to_string(),
         _ => plural(checked, "file"),

@@ -5,7 +5,7 @@ use std::fmt::Write as _;
 use clap::Args;
 use serde_json::json;
 
-use super::output::{clean, compact, print, print_json, tidy};
+use super::output::{clean, compact, plural, print, print_json, tidy};
 use super::{Failure, finite_number};
 use crate::geometry::{EulerXyz, Pose, deg, euler_xyz, pose_from_xyz_euler, rad_to_deg};
 use crate::robot::{IkSolution, Joints, Robot};
@@ -180,8 +180,8 @@ pub(crate) fn ik(args: &IkArgs) -> Result<(), Failure> {
     let count = solutions.len();
     let _ = writeln!(
         text,
-        "{target}: {count} solution{} within limits, nearest the zero position first",
-        if count == 1 { "" } else { "s" }
+        "{target}: {} within limits, nearest the zero position first",
+        plural(count, "solution")
     );
     let _ = write!(text, "  {:<2} {:<18}", "#", "branch");
     for name in ["q1", "q2", "q3", "q4", "q5", "q6"] {

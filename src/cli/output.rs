@@ -29,6 +29,11 @@ pub(crate) fn print_json(value: &serde_json::Value) -> Result<(), Failure> {
     print(&format!("{value}\n"))
 }
 
+/// `1 error`, `2 errors`: a count and its noun, plural when it is not one.
+pub(crate) fn plural(n: usize, word: &str) -> String {
+    format!("{n} {word}{}", if n == 1 { "" } else { "s" })
+}
+
 /// A number with at most `decimals` decimals, trailing zeros removed: `85.5`, `-90`, `0`.
 pub(crate) fn compact(value: f64, decimals: usize) -> String {
     let text = format!("{value:.decimals$}");

@@ -8,7 +8,7 @@ use clap::Args;
 use serde_json::json;
 
 use super::check::{FileResult, check_file, clearance_words, start_or_zero};
-use super::output::{print, print_json, stdout_style};
+use super::output::{plural, print, print_json, stdout_style};
 use super::{Failure, samples};
 use crate::diagnostic::Diagnostic;
 use crate::diagnostic::render::{render, to_json};
@@ -183,10 +183,9 @@ fn text_report(file: &Path, result: &FileResult) -> String {
     let Some(trajectory) = &result.trajectory else {
         let _ = writeln!(
             text,
-            "{}: not planned: {} error{} to fix first",
+            "{}: not planned: {} to fix first",
             file.display(),
-            result.errors(),
-            if result.errors() == 1 { "" } else { "s" }
+            plural(result.errors(), "error")
         );
         return text;
     };
@@ -235,11 +234,7 @@ fn text_report(file: &Path, result: &FileResult) -> String {
     }
     let errors = result.errors();
     if errors > 0 {
-        let _ = write!(
-            text,
-            "; {errors} error{}: it may not run",
-            if errors == 1 { "" } else { "s" }
-        );
+        let _ = write!(text, "; {}: it may not run", plural(errors, "error"));
     }
     text.push('\n');
     text
