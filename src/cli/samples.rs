@@ -11,7 +11,7 @@ use super::check::FileResult;
 use super::output::tidy;
 use crate::geometry::{euler_xyz, rad_to_deg};
 use crate::lang::mission::InstructionKind;
-use crate::plan::trajectory::Trajectory;
+use crate::plan::trajectory::{EventKind, Trajectory};
 use crate::robot::{DOF, Robot};
 
 /// The CSV header: a contract other tools read by name.
@@ -86,7 +86,16 @@ pub(crate) fn rows<'a>(
                 .map_or(0, |i| super::plan::line_of(result, i.span))
         })
         .collect();
+    // Times only increase: follow the events along instead of searching them for every row.
+    let mut next_event = 0;
+    let mut suction = false;
     times(trajectory.duration(), rate).map(move |t| {
+        while let Some(e) = trajectory.events.get(next_event).filter(|e| e.time <= t) {
+            if let EventKind::Suction(on) = e.kind {
+                suction = on;
+            }
+            next_event += 1;
+        }
         let sample = trajectory.sample(t);
         let state = sample.state;
         let tool = tools.get(sample.segment).copied().unwrap_or(*robot.tool());
@@ -100,7 +109,7 @@ pub(crate) fn rows<'a>(
             qdd: std::array::from_fn(|j| rad_to_deg(state.qdd[j])),
             position: [p.x, p.y, p.z],
             euler: [euler.rx, euler.ry, euler.rz].map(rad_to_deg),
-            suction: trajectory.suction_at(t),
+            suction,
             line: lines.get(sample.segment).copied().unwrap_or(0),
         }
     })
