@@ -37,9 +37,9 @@ fn benches(c: &mut Criterion) {
     let checked = check(&lab.mission, &robot, &start);
     let steps = checked.complete_steps().expect("the lab task checks");
     c.bench_function("plan_lab5_stack", |b| {
-        b.iter(|| plan(black_box(&lab.mission), &steps, &robot).expect("plans"));
+        b.iter(|| plan(black_box(&lab.mission), &steps, &robot, &start).expect("plans"));
     });
-    let trajectory = plan(&lab.mission, &steps, &robot).expect("plans");
+    let trajectory = plan(&lab.mission, &steps, &robot, &start).expect("plans");
     c.bench_function("verify_lab5_stack", |b| {
         b.iter(|| verify(black_box(&trajectory), &lab.mission, &robot));
     });

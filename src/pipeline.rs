@@ -42,7 +42,7 @@ pub fn run(mission: &Mission, robot: &Robot, start: &Joints) -> Outcome {
             };
         }
     };
-    let trajectory = match plan(mission, &steps, robot) {
+    let trajectory = match plan(mission, &steps, robot, start) {
         Ok(t) => t,
         Err(found) => {
             diagnostics.extend(found);

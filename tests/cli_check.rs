@@ -222,3 +222,27 @@ fn repeated_findings_are_capped_and_counted() {
         "{text}"
     );
 }
+
+#[test]
+fn from_is_the_start_even_without_a_motion() {
+    // Found in review: with no motion, the plan started from the zero position whatever
+    // `--from` said. Folded down like this, the wrist is in the table.
+    let dir = std::env::temp_dir().join(format!("armscript-from-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("a temporary folder");
+    let script = dir.join("wait.arm");
+    std::fs::write(&script, "table z 0mm\nwait 1s\n").expect("the script");
+    let path = script.to_str().expect("utf-8");
+    assert_eq!(code(&arm(&["check", path])), 0);
+    let out = arm(&[
+        "check",
+        path,
+        "--from",
+        "j(0, 90, 90, 0, 0, 0)",
+        "--format",
+        "json",
+    ]);
+    assert_eq!(code(&out), 1);
+    let v = json(&out);
+    assert_eq!(v["diagnostics"][0]["code"], "arm::collision", "{v}");
+    assert_eq!(v["diagnostics"][0]["line"], 2, "{v}");
+}

@@ -569,6 +569,65 @@ fn in_d_takes_exactly_d_or_says_the_shortest_feasible() {
     assert!(!plan_text(&ok).1.diagnostics.has_errors(), "{help}");
 }
 
+/// The fastest change of joint velocity between consecutive samples `dt` apart, over the
+/// acceleration limit: above 1 means a jump the limits cannot explain.
+fn worst_velocity_step(trajectory: &Trajectory, robot: &Robot, dt: f64) -> f64 {
+    let n = (trajectory.duration() / dt).floor() as usize;
+    let mut worst: f64 = 0.0;
+    let mut last = trajectory.sample(0.0).state;
+    for k in 1..=n {
+        let s = trajectory.sample(k as f64 * dt).state;
+        for j in 0..DOF {
+            let limit = robot.limits()[j].max_acceleration;
+            worst = worst.max((s.qd[j] - last.qd[j]).abs() / dt / limit);
+        }
+        last = s;
+    }
+    worst
+}
+
+#[test]
+fn a_line_that_only_turns_the_tool_flies_without_a_jump() {
+    // Found in review: the joint move flew into the turn at rest while the turn started at
+    // full speed (its speed in mm/s is zero).
+    let robot = Robot::zju1();
+    for turn in [40.0, -60.0] {
+        let text = format!(
+            "let Q = j(0, 30, 60, 0, 60, 0)\nhome\nmoveJ Q fly\n\
+             moveL reltool(fk(Q), 0, 0, 0, 0, 0, {turn}) fly\nhome\n"
+        );
+        let (_, trajectory) = planned(&text);
+        let (q, qd, qdd) = join_jumps(&trajectory);
+        assert!(
+            q < 1e-9 && qd < 1e-9 && qdd < 1e-7,
+            "{turn}: {q} {qd} {qdd}"
+        );
+        let step = worst_velocity_step(&trajectory, &robot, 1e-3);
+        assert!(
+            step <= 1.0 + 1e-6,
+            "{turn} deg: velocity changes at {step} x the limit"
+        );
+    }
+}
+
+#[test]
+fn lines_flying_with_one_duration_keep_their_speeds_matched() {
+    let robot = Robot::zju1();
+    let (_, trajectory) = planned(
+        "let A = p(250, -100, 200, 180, 0, 0)\nmoveJ A\nmoveL offset(A, 0, 100, 0) in 3s fly\n\
+         moveL offset(A, 0, 200, 0)\n",
+    );
+    let line = trajectory
+        .segments
+        .iter()
+        .find(|s| s.kind == SegmentKind::MoveL)
+        .expect("a line");
+    assert!((line.duration - 3.0).abs() < 1e-9);
+    let (_, qd, qdd) = join_jumps(&trajectory);
+    assert!(qd < 1e-9 && qdd < 1e-7, "{qd} {qdd}");
+    assert!(worst_velocity_step(&trajectory, &robot, 1e-3) <= 1.0 + 1e-6);
+}
+
 #[test]
 fn a_motion_of_zero_length_takes_no_time_and_no_sample_is_nan() {
     let (_, trajectory) = planned(
@@ -589,6 +648,14 @@ fn a_motion_of_zero_length_takes_no_time_and_no_sample_is_nan() {
         let s = trajectory.sample(end * f64::from(k) / 1000.0).state;
         assert!(s.q.iter().chain(&s.qd).chain(&s.qdd).all(|v| v.is_finite()));
     }
+    // With `in D`, nowhere to go still takes D: the arm holds.
+    let (_, held) = planned(
+        "home\nhome in 5s\nmoveJ p(300, 0, 150, 180, 0, 0)\nmoveL p(300, 0, 150, 180, 0, 0) in 2s\n",
+    );
+    let durations: Vec<f64> = held.segments.iter().map(|s| s.duration).collect();
+    assert_eq!(durations[0], 0.0);
+    assert_eq!(durations[1], 5.0);
+    assert_eq!(durations[3], 2.0);
 }
 
 #[test]
@@ -688,7 +755,7 @@ fn mission_text(robot: &Robot, seed: u64) -> String {
         };
         flying = !fly.is_empty();
         let target = pose(&mut rng);
-        match rng.random_range(0..4) {
+        match rng.random_range(0..5) {
             0 => {
                 // A short line from a pose near the last target, entered flying or from rest.
                 let into = if rng.random_bool(0.5) { " fly" } else { "" };
@@ -703,6 +770,20 @@ fn mission_text(robot: &Robot, seed: u64) -> String {
             1 => {
                 let via = pose(&mut rng);
                 text.push_str(&format!("moveJ {target} via {via}{fly}\n"));
+            }
+            2 => {
+                // A line that only turns the tool, maybe with a duration.
+                let into = if rng.random_bool(0.5) { " fly" } else { "" };
+                text.push_str(&format!("moveJ {target}{into}\n"));
+                let turn = rng.random_range(-60.0..60.0);
+                let within = if rng.random_bool(0.3) {
+                    format!(" in {:.2}s", rng.random_range(0.5..4.0))
+                } else {
+                    String::new()
+                };
+                text.push_str(&format!(
+                    "moveL reltool({target}, 0, 0, 0, 0, 0, {turn:.1}){within}{fly}\n"
+                ));
             }
             _ => text.push_str(&format!("moveJ {target}{fly}\n")),
         }
@@ -739,6 +820,8 @@ proptest! {
             prop_assert!(acceleration <= 1.0 + RATIO_SLACK, "{text}\nacceleration ratio {acceleration}");
             let (q, qd, qdd) = join_jumps(trajectory);
             prop_assert!(q < 1e-9 && qd < 1e-8 && qdd < 1e-6, "{text}\njumps {q} {qd} {qdd}");
+            let step = worst_velocity_step(trajectory, &robot, 1e-3);
+            prop_assert!(step <= 1.0 + 1e-6, "{text}\nvelocity changes at {step} x the limit");
             let (mm, rad, _) = line_errors(&loaded, trajectory);
             prop_assert!(mm <= 0.01 && rad.to_degrees() <= 0.01, "{text}\nline off by {mm} mm, {rad} rad");
         }
@@ -785,7 +868,9 @@ fn random_missions_are_mostly_plannable() {
                     Code::Limit,
                     Code::Branch,
                     Code::Singularity,
-                    Code::Collision
+                    Code::Collision,
+                    Code::Duration,
+                    Code::Fly,
                 ]
                 .contains(&d.code),
                 "{text}\n{}: {}",

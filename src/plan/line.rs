@@ -19,7 +19,7 @@ use nalgebra::{Translation3, UnitQuaternion, Vector3, Vector6};
 
 use super::scurve::{Limits, SCurve};
 use super::spline::JointState;
-use crate::geometry::Pose;
+use crate::geometry::{Pose, wrap_to_pi};
 use crate::robot::{Branch, DOF, IkError, Joints, Robot};
 
 /// Grid spacing along the line: one point per mm and per degree of rotation.
@@ -155,6 +155,22 @@ impl LinePath {
                     .joints
             };
             if let Some(joint) = (0..DOF).find(|&i| (q[i] - previous[i]).abs() > MAX_GRID_STEP) {
+                // A joint that would carry on past its limit is wrapped round by IK to the
+                // other end of its range: that is the limit, not a change of configuration.
+                let step = wrap_to_pi(q[joint] - previous[joint]);
+                let onward = previous[joint] + step;
+                let limits = &path.robot.limits()[joint];
+                if step.abs() <= MAX_GRID_STEP && limits.excess(onward) > 0.0 {
+                    return Err(LineError::Unreachable {
+                        at,
+                        error: IkError::JointLimit {
+                            joint: joint + 1,
+                            needed: onward,
+                            limit: limits.nearest_limit(onward),
+                            branch,
+                        },
+                    });
+                }
                 return Err(LineError::Jump {
                     at,
                     joint: joint + 1,
@@ -388,6 +404,16 @@ impl LineProfile {
     /// The path.
     pub fn path(&self) -> &LinePath {
         &self.path
+    }
+
+    /// Rate of the path parameter `u` at the start, 1/s.
+    pub fn entry_rate(&self) -> f64 {
+        self.zones.first().map_or(0.0, |z| z.profile.start_speed())
+    }
+
+    /// Rate of the path parameter `u` at the end, 1/s.
+    pub fn exit_rate(&self) -> f64 {
+        self.zones.last().map_or(0.0, |z| z.profile.end_speed())
     }
 
     /// Tool speed at the start, mm/s.

@@ -35,15 +35,20 @@ use crate::lang::mission::{Instruction, InstructionKind, Mission, Move, MoveKind
 use crate::lang::value::short;
 use crate::robot::{DOF, IkError, Joints, Robot};
 
-/// Plans `mission` (whose instructions `steps` resolved, one each) for `robot`.
-pub fn plan(mission: &Mission, steps: &[&Step], robot: &Robot) -> Result<Trajectory, Diagnostics> {
-    let start = steps
-        .iter()
-        .find_map(|s| match s {
-            Step::Move(m) => Some(m.start),
-            _ => None,
-        })
-        .unwrap_or_else(Joints::zeros);
+/// The longest motion the planner accepts, s: the dense check samples every millisecond of it.
+pub const MAX_MOTION_DURATION: f64 = 3600.0;
+/// The longest `wait`, s.
+pub const MAX_WAIT_DURATION: f64 = 86_400.0;
+
+/// Plans `mission` (whose instructions `steps` resolved, one each) for `robot`, starting from
+/// `start` (the state the steps were resolved from).
+pub fn plan(
+    mission: &Mission,
+    steps: &[&Step],
+    robot: &Robot,
+    start: &Joints,
+) -> Result<Trajectory, Diagnostics> {
+    let start = *start;
     let mut planner = Planner {
         mission,
         robot,
@@ -171,6 +176,27 @@ struct Planner<'a> {
 
 impl Planner<'_> {
     fn push(&mut self, instruction: usize, kind: SegmentKind, duration: f64, motion: Motion) {
+        let (most, help) = if kind == SegmentKind::Wait {
+            (MAX_WAIT_DURATION, "a wait may take at most 24 h")
+        } else {
+            (
+                MAX_MOTION_DURATION,
+                "a motion may take at most 1 h; raise its speed or acceleration, or shorten `in`",
+            )
+        };
+        if duration.is_nan() || duration > most {
+            let i = &self.mission.instructions[instruction];
+            let d = Diagnostic::error(
+                Code::Range,
+                i.span,
+                format!("this would take {} s", short(duration)),
+            )
+            .label("too long")
+            .help(help);
+            self.report(i, d);
+            // Keep the trajectory finite: nothing after this is planned on a broken time.
+            return;
+        }
         self.trajectory.segments.push(Segment {
             start: self.time,
             duration,
@@ -264,12 +290,18 @@ impl Planner<'_> {
                     ..
                 } => {
                     let m = &motions[*motion];
-                    self.push(
-                        m.index,
-                        SegmentKind::MoveL,
-                        profile.duration(),
-                        Motion::Line(Arc::new(profile.as_ref().clone())),
-                    );
+                    match m.mv.duration {
+                        // A line of no length with `in D`: hold for D.
+                        Some((d, _)) if profile.duration() == 0.0 => {
+                            self.push(m.index, SegmentKind::MoveL, d, Motion::Hold(self.q));
+                        }
+                        _ => self.push(
+                            m.index,
+                            SegmentKind::MoveL,
+                            profile.duration(),
+                            Motion::Line(Arc::new(profile.as_ref().clone())),
+                        ),
+                    }
                     self.q = m.resolved.end;
                     self.after(m);
                 }
@@ -335,21 +367,42 @@ impl Planner<'_> {
                 }
                 let la = pa.twist().fixed_rows::<3>(0).into_owned();
                 let lb = pb.twist().fixed_rows::<3>(0).into_owned();
-                let angle = rad_to_deg(la.angle(&lb));
+                let moving = la.norm() > 1e-9 && lb.norm() > 1e-9;
+                let angle = if moving {
+                    rad_to_deg(la.angle(&lb))
+                } else {
+                    0.0
+                };
                 let first = &motions[*a];
                 let fly = first.mv.fly.unwrap_or(first.mv.target.span);
                 let instruction = &self.mission.instructions[first.index];
-                let d = Diagnostic::error(
-                    Code::Fly,
-                    fly,
-                    "the tool cannot fly through this corner between two lines",
-                )
-                .label(format!("the lines meet at {} deg", short(angle)))
-                .with_secondary(motions[*b].mv.target.span, "the next line goes here")
-                .help(
-                    "a corner can only be passed by stopping: remove `fly`, or round the \
-                     corner with a `moveJ` between the lines",
-                );
+                let d = if moving && angle > 1e-3 {
+                    Diagnostic::error(
+                        Code::Fly,
+                        fly,
+                        "the tool cannot fly through this corner between two lines",
+                    )
+                    .label(format!("the lines meet at {} deg", short(angle)))
+                    .help(
+                        "a corner can only be passed by stopping: remove `fly`, or round the \
+                         corner with a `moveJ` between the lines",
+                    )
+                } else {
+                    // In line, but the tool's turning does not carry on: its angular velocity
+                    // would jump where they meet.
+                    Diagnostic::error(
+                        Code::Fly,
+                        fly,
+                        "the tool cannot fly from this line into the next: they turn it differently",
+                    )
+                    .label(format!("this line {}", turn_words(pa)))
+                    .help(
+                        "lines that fly into each other must turn the tool about the same axis, \
+                         in proportion to the distance: remove `fly`, or let one line do the \
+                         turning",
+                    )
+                }
+                .with_secondary(motions[*b].mv.target.span, format!("the next line {}", turn_words(pb)));
                 self.report(instruction, d);
                 return false;
             }
@@ -448,6 +501,51 @@ impl Planner<'_> {
                 rest_cap(k, true)
             };
             self.replan_line(motions, parts, k, entry, exit);
+        }
+        self.check_stretched_joins(motions, parts, &stretched);
+    }
+
+    /// Where lines fly into each other, the speeds must agree. A stretched line's own speeds are
+    /// set by its duration; two stretched lines meeting, or a line between them too short to
+    /// change speed, cannot agree, and saying so beats a jump in speed.
+    fn check_stretched_joins(
+        &mut self,
+        motions: &[ChainMotion<'_>],
+        parts: &[Part],
+        stretched: &[bool],
+    ) {
+        for k in 1..parts.len() {
+            let (Some(exit), Some(entry)) = (line_exit(&parts[k - 1]), line_entry(&parts[k]))
+            else {
+                continue;
+            };
+            if (exit - entry).abs() <= 1e-6 * exit.max(entry).max(1.0) {
+                continue;
+            }
+            // Blame the stretched line: the later one if both are.
+            let blamed = if stretched[k] { k } else { k - 1 };
+            let Part::Line { motion, .. } = &parts[blamed] else {
+                continue;
+            };
+            let m = &motions[*motion];
+            let span = m.mv.duration.map_or(m.mv.target.span, |(_, s)| s);
+            let instruction = &self.mission.instructions[m.index];
+            let d = Diagnostic::error(
+                Code::Duration,
+                span,
+                "with this duration, the line cannot meet the line it flies with at one speed",
+            )
+            .label(format!(
+                "the lines would meet at {} mm/s and {} mm/s",
+                short(exit),
+                short(entry)
+            ))
+            .help(
+                "in a group of lines that fly into each other, give `in` to one line only, or \
+                 stop between the lines (remove `fly`)",
+            );
+            self.report(instruction, d);
+            return;
         }
     }
 
@@ -655,6 +753,12 @@ impl Planner<'_> {
             }
             if natural > 0.0 {
                 profile = profile.stretched(d / natural);
+            } else {
+                // Nowhere to go, and `in D` asked for: hold for D.
+                self.push(m.index, SegmentKind::MoveJ, d, Motion::Hold(from));
+                self.q = m.resolved.end;
+                self.after(m);
+                return true;
             }
         }
         self.push(
@@ -670,6 +774,26 @@ impl Planner<'_> {
         self.q = m.resolved.end;
         self.after(m);
         true
+    }
+}
+
+/// The tool speed where a line part ends, mm/s (`None` for a joint part).
+fn line_exit(part: &Part) -> Option<f64> {
+    match part {
+        Part::Line {
+            profile: Some(p), ..
+        } => Some(p.exit_speed()),
+        _ => None,
+    }
+}
+
+/// The tool speed where a line part starts, mm/s (`None` for a joint part).
+fn line_entry(part: &Part) -> Option<f64> {
+    match part {
+        Part::Line {
+            profile: Some(p), ..
+        } => Some(p.entry_speed()),
+        _ => None,
     }
 }
 
@@ -698,18 +822,14 @@ fn line_end(part: &Part, at_end: bool) -> Option<Boundary> {
     else {
         return None;
     };
-    let path = profile.path();
-    let speed = if at_end {
-        profile.exit_speed()
+    // The path's own rate, not the tool speed: a line that only turns the tool has no speed
+    // in mm/s, but its joints move.
+    let ud = if at_end {
+        profile.exit_rate()
     } else {
-        profile.entry_speed()
+        profile.entry_rate()
     };
-    let (dq, ddq) = path.rates_at_end(at_end);
-    let ud = if path.length() > 0.0 {
-        speed / path.length()
-    } else {
-        0.0
-    };
+    let (dq, ddq) = profile.path().rates_at_end(at_end);
     Some(Boundary {
         velocity: dq * ud,
         acceleration: ddq * (ud * ud),
@@ -875,6 +995,15 @@ fn line_error(e: &LineError, span: crate::lang::source::Span, branch: &str) -> D
             singularity_words(near)
         )),
     }
+}
+
+/// `turns the tool 20 deg over 100 mm`.
+fn turn_words(p: &LinePath) -> String {
+    format!(
+        "turns the tool {:.1} deg over {:.1} mm",
+        rad_to_deg(p.twist().fixed_rows::<3>(3).norm()),
+        p.length()
+    )
 }
 
 /// Where a singularity is, in words.
