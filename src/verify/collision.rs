@@ -120,6 +120,9 @@ enum Geometry {
     /// A box: a block.
     Cuboid {
         pose: PPose,
+        /// The same pose, and the half extents, for our own tests.
+        frame: Isometry3<f64>,
+        half: Vector3<f64>,
         cuboid: Cuboid,
         /// Height of its lowest corner.
         bottom: f64,
@@ -234,6 +237,8 @@ impl Placed {
             thing,
             geometry: Geometry::Cuboid {
                 pose: to_parry(&centre_pose),
+                frame: centre_pose,
+                half,
                 cuboid: Cuboid::new(to_vector(&half)),
                 bottom: bounds.lo.z,
             },
@@ -356,7 +361,6 @@ impl World {
         blocks: &[BlockState],
         held: Option<usize>,
     ) -> Probe {
-        let model = self.robot.collision();
         let moving = self.place(q, tool, held.and_then(|k| Some((k, blocks.get(k)?))));
         let standing: Vec<Placed> = blocks
             .iter()
@@ -364,44 +368,15 @@ impl World {
             .filter(|(k, _)| Some(*k) != held)
             .map(|(k, b)| Placed::block(Thing::Block(k), b))
             .collect();
-        // (lower bound on the distance, pair, the moving part, the other moving part or block).
-        let mut pairs: Vec<(f64, Pair, usize, Other)> = Vec::new();
-        for (i, m) in moving.iter().enumerate() {
-            // Parts fixed to the base stand on the table, away from where blocks are worked.
-            let fixed = matches!(m.thing, Thing::Link(k) if model.links[k].frame == 0);
-            if fixed {
-                continue;
-            }
-            if let Some(z) = self.table {
-                pairs.push((
-                    m.bounds.lo.z - z,
-                    Pair(m.thing, Thing::Table),
-                    i,
-                    Other::World,
-                ));
-            }
-            for (k, o) in self.obstacles.iter().enumerate() {
-                let bound = m.bounds.gap(&o.bounds);
-                pairs.push((bound, Pair(m.thing, Thing::Obstacle(k)), i, Other::World));
-            }
-            for (k, b) in standing.iter().enumerate() {
-                let bound = m.bounds.gap(&b.bounds);
-                pairs.push((bound, Pair(m.thing, b.thing), i, Other::Block(k)));
-            }
-        }
-        for (i, a) in moving.iter().enumerate() {
-            for (j, b) in moving.iter().enumerate().skip(i + 1) {
-                if self.may_touch(a.thing, b.thing) {
-                    let bound = a.bounds.gap(&b.bounds);
-                    // The part further out along the arm is the one that hits.
-                    pairs.push((bound, Pair(b.thing, a.thing), j, Other::Moving(i)));
-                }
-            }
-        }
+        let pairs = self.pairs(&moving, &standing);
         let mut pairs: Vec<(f64, f64, Pair, usize, Other, Rule)> = pairs
             .into_iter()
             .map(|(bound, pair, i, other)| {
-                let rule = self.rule(pair);
+                let block = match other {
+                    Other::Block(k) => standing.get(k),
+                    _ => None,
+                };
+                let rule = self.rule(pair, &moving[i], block);
                 (bound + rule.allowance(), bound, pair, i, other, rule)
             })
             .collect();
@@ -463,6 +438,46 @@ impl World {
         probe
     }
 
+    /// Every pair that could touch, with a lower bound on its distance: `(bound, pair, the
+    /// moving part, the other moving part or block)`.
+    fn pairs(&self, moving: &[Placed], standing: &[Placed]) -> Vec<(f64, Pair, usize, Other)> {
+        let model = self.robot.collision();
+        let mut pairs: Vec<(f64, Pair, usize, Other)> = Vec::new();
+        for (i, m) in moving.iter().enumerate() {
+            // Parts fixed to the base stand on the table, away from where blocks are worked.
+            let fixed = matches!(m.thing, Thing::Link(k) if model.links[k].frame == 0);
+            if fixed {
+                continue;
+            }
+            if let Some(z) = self.table {
+                pairs.push((
+                    m.bounds.lo.z - z,
+                    Pair(m.thing, Thing::Table),
+                    i,
+                    Other::World,
+                ));
+            }
+            for (k, o) in self.obstacles.iter().enumerate() {
+                let bound = m.bounds.gap(&o.bounds);
+                pairs.push((bound, Pair(m.thing, Thing::Obstacle(k)), i, Other::World));
+            }
+            for (k, b) in standing.iter().enumerate() {
+                let bound = m.bounds.gap(&b.bounds);
+                pairs.push((bound, Pair(m.thing, b.thing), i, Other::Block(k)));
+            }
+        }
+        for (i, a) in moving.iter().enumerate() {
+            for (j, b) in moving.iter().enumerate().skip(i + 1) {
+                if self.may_touch(a.thing, b.thing) {
+                    let bound = a.bounds.gap(&b.bounds);
+                    // The part further out along the arm is the one that hits.
+                    pairs.push((bound, Pair(b.thing, a.thing), j, Other::Moving(i)));
+                }
+            }
+        }
+        pairs
+    }
+
     /// Whether two moving things are checked against each other.
     fn may_touch(&self, a: Thing, b: Thing) -> bool {
         let model = self.robot.collision();
@@ -481,20 +496,43 @@ impl World {
     }
 
     /// How a pair may touch: the carried block rests on the table and on blocks, a tool's tip
-    /// touches them, the cup presses onto a block as far as it can take one; nothing else
-    /// touches.
-    fn rule(&self, pair: Pair) -> Rule {
-        let model = self.robot.collision();
+    /// touches them, and the cup, pointing down onto a block's top face, presses onto it as far
+    /// as it can take a block. Nothing else touches.
+    fn rule(&self, pair: Pair, part: &Placed, block: Option<&Placed>) -> Rule {
+        let cup = self.robot.collision().links.len().checked_sub(1);
         match pair {
             // A block is set down; a pen's tip draws on the table or a block.
             Pair(Thing::Held(_) | Thing::Tool, Thing::Table | Thing::Block(_)) => {
                 Rule::Rests(RESTING_TOLERANCE)
             }
-            Pair(Thing::Link(i), Thing::Block(_)) if model.holds.contains(&i) => {
+            Pair(Thing::Link(i), Thing::Block(_))
+                if Some(i) == cup && block.is_some_and(|b| self.presses_on(part, b)) =>
+            {
                 Rule::Rests(self.robot.suction().max_gap)
             }
             _ => Rule::Apart,
         }
+    }
+
+    /// Whether the cup points down onto the block's top face, its tip over the face and no
+    /// deeper than the cup gives: as when taking the block.
+    fn presses_on(&self, cup: &Placed, block: &Placed) -> bool {
+        let (Geometry::Capsule { a, b, radius }, Geometry::Cuboid { frame, half, .. }) =
+            (&cup.geometry, &block.geometry)
+        else {
+            return false;
+        };
+        let rules = self.robot.suction();
+        let Some(axis) = (b - a).try_normalize(1e-12) else {
+            return false;
+        };
+        let tip = frame.inverse_transform_point(&Point3::from(b + axis * *radius));
+        let up = frame.rotation * Vector3::z();
+        let pointing_down = (-axis).dot(&up) >= rules.max_tilt.cos();
+        pointing_down
+            && tip.x.abs() <= half.x
+            && tip.y.abs() <= half.y
+            && tip.z >= half.z - rules.max_gap
     }
 
     fn name(&self, thing: Thing, blocks: &[BlockState]) -> String {
@@ -635,14 +673,34 @@ mod tests {
             let block = cube("b", tip.x, tip.y, top - 30.0);
             let probe = w.probe(&q, &tool, &[block], None);
             assert_eq!(!probe.hits.is_empty(), hit, "{sink}: {probe:?}");
-            // The cup on the block is contact by design, not clearance.
+            // The cup on the block is contact by design, not clearance; through it, a hit.
             let nearest = probe.nearest.as_ref().map(|n| n.between.clone());
             let cup_on_block = ("suction cup".to_string(), "block `b`".to_string());
-            assert!(
-                nearest.is_some_and(|pair| pair != cup_on_block),
+            assert_eq!(
+                nearest.is_some_and(|pair| pair == cup_on_block),
+                hit,
                 "{probe:?}"
             );
         }
+    }
+
+    #[test]
+    fn the_cup_beside_a_block_or_tilted_onto_it_is_a_hit() {
+        let w = world();
+        let (q, tip) = down();
+        let tool = Isometry3::identity();
+        // Pressed 3 mm into a block whose edge is under the tip: half the cup is over the side.
+        let beside = cube("b", tip.x + 20.0, tip.y, tip.z + 3.0 - 30.0);
+        assert!(!w.probe(&q, &tool, &[beside], None).hits.is_empty());
+        // A block turned on its side is not pressed from above.
+        let tilted = BlockState {
+            pose: Isometry3::from_parts(
+                nalgebra::Translation3::new(tip.x, tip.y, tip.z + 3.0 - 15.0),
+                nalgebra::UnitQuaternion::from_euler_angles(0.0, 0.5, 0.0),
+            ) * Isometry3::translation(0.0, 0.0, -15.0),
+            ..cube("b", 0.0, 0.0, 0.0)
+        };
+        assert!(!w.probe(&q, &tool, &[tilted], None).hits.is_empty());
     }
 
     #[test]

@@ -21,6 +21,8 @@ use crate::diagnostic::{Code, Diagnostic, Diagnostics};
 use crate::geometry::rad_to_deg;
 use crate::lang::mission::{InstructionKind, Mission};
 use crate::lang::value::short;
+use crate::plan::line::LineProfile;
+use crate::plan::spline::JointState;
 use crate::plan::trajectory::{EventKind, Motion, Segment, Trajectory};
 use crate::robot::{DOF, Joints, Robot, Singularities};
 use crate::world::World;
@@ -104,10 +106,21 @@ pub fn verify(trajectory: &Trajectory, mission: &Mission, robot: &Robot) -> Repo
     let mut worst_limit: Worst = vec![None; n];
     let mut worst_line: Worst = vec![None; n];
     let mut speeds = vec![Joints::zeros(); trajectory.segments.len()];
+    // The last sample of a motion, across segment joins (events between motions are skipped).
+    let mut previous: Option<(f64, JointState)> = None;
     for (k, seg) in trajectory.segments.iter().enumerate() {
-        let steps = (seg.duration / SAMPLE_PERIOD).ceil().max(0.0) as usize;
+        // A hold is the same state throughout: its ends say all.
+        let steps = if matches!(seg.motion, Motion::Hold(_)) {
+            1
+        } else {
+            (seg.duration / SAMPLE_PERIOD).ceil().max(0.0) as usize
+        };
         for i in 0..=steps {
-            let t = (i as f64 * SAMPLE_PERIOD).min(seg.duration);
+            let t = if i == steps {
+                seg.duration
+            } else {
+                (i as f64 * SAMPLE_PERIOD).min(seg.duration)
+            };
             let state = seg.sample(t);
             report.samples += 1;
             let time = seg.start + t;
@@ -123,45 +136,27 @@ pub fn verify(trajectory: &Trajectory, mission: &Mission, robot: &Robot) -> Repo
             for (peak, qd) in speeds[k].iter_mut().zip(state.qd.iter()) {
                 *peak = peak.max(qd.abs());
             }
-            if let Motion::Line(line) = &seg.motion {
-                let (u, _, _) = line.progress(t);
-                let path = line.path();
-                let ideal = path.pose_at(u);
-                let frames = path.robot().link_frames(&state.q);
-                let actual = frames.tool;
-                let deviation = (actual.translation.vector - ideal.translation.vector).norm();
-                let rel = ideal.rotation.inverse() * actual.rotation;
-                let angle = rad_to_deg(2.0 * rel.imag().norm().atan2(rel.scalar().abs()));
-                report.max_line_deviation_mm = report.max_line_deviation_mm.max(deviation);
-                report.max_line_orientation_error_deg =
-                    report.max_line_orientation_error_deg.max(angle);
-                let excess = (deviation / LINE_DEVIATION_MM).max(angle / LINE_ORIENTATION_DEG);
-                if excess > 1.0 {
-                    note(&mut worst_line[seg.instruction], excess, time, || {
-                        format!(
-                            "the tool leaves the line by {} mm and {} deg",
-                            short(deviation),
-                            short(angle)
-                        )
-                    });
-                }
-                let (branch, singular) = robot.branch_of_frames(&state.q, &frames);
-                if !path
-                    .branch()
-                    .compatible(Singularities::default(), branch, singular)
-                {
+            if seg.duration > 0.0 {
+                if let Some(jump) = jump(robot, previous.as_ref(), time, &state) {
                     note(
-                        &mut worst_line[seg.instruction],
+                        &mut worst_limit[seg.instruction],
                         f64::INFINITY,
                         time,
-                        || {
-                            format!(
-                                "the line changes IK branch to {branch} (it started on {})",
-                                path.branch()
-                            )
-                        },
+                        || jump,
                     );
                 }
+                previous = Some((time, state));
+            }
+            if let Motion::Line(line) = &seg.motion {
+                line_sample(
+                    robot,
+                    line,
+                    t,
+                    time,
+                    &state.q,
+                    &mut report,
+                    &mut worst_line[seg.instruction],
+                );
             }
         }
         report.peak_velocity_ratio = report.peak_velocity_ratio.max(report.peaks[k].velocity);
@@ -196,6 +191,89 @@ pub fn verify(trajectory: &Trajectory, mission: &Mission, robot: &Robot) -> Repo
     }
     collisions(trajectory, mission, robot, &speeds, &mut report);
     report
+}
+
+/// Checks one `moveL` sample against its ideal pose and branch.
+fn line_sample(
+    robot: &Robot,
+    line: &LineProfile,
+    t: f64,
+    time: f64,
+    q: &Joints,
+    report: &mut Report,
+    worst: &mut Option<(f64, String, f64)>,
+) {
+    let (u, _, _) = line.progress(t);
+    let path = line.path();
+    let ideal = path.pose_at(u);
+    let frames = path.robot().link_frames(q);
+    let actual = frames.tool;
+    let deviation = (actual.translation.vector - ideal.translation.vector).norm();
+    let rel = ideal.rotation.inverse() * actual.rotation;
+    let angle = rad_to_deg(2.0 * rel.imag().norm().atan2(rel.scalar().abs()));
+    report.max_line_deviation_mm = report.max_line_deviation_mm.max(deviation);
+    report.max_line_orientation_error_deg = report.max_line_orientation_error_deg.max(angle);
+    let excess = (deviation / LINE_DEVIATION_MM).max(angle / LINE_ORIENTATION_DEG);
+    if excess > 1.0 {
+        note(worst, excess, time, || {
+            format!(
+                "the tool leaves the line by {} mm and {} deg",
+                short(deviation),
+                short(angle)
+            )
+        });
+    }
+    let (branch, singular) = robot.branch_of_frames(q, &frames);
+    if !path
+        .branch()
+        .compatible(Singularities::default(), branch, singular)
+    {
+        note(worst, f64::INFINITY, time, || {
+            format!(
+                "the line changes IK branch to {branch} (it started on {})",
+                path.branch()
+            )
+        });
+    }
+}
+
+/// A jump in velocity or acceleration between a sample and the one before: where two
+/// segments meet (the same time) any difference is one; between samples, a velocity change
+/// faster than the acceleration limit allows. What continuity promises, checked.
+fn jump(
+    robot: &Robot,
+    previous: Option<&(f64, JointState)>,
+    time: f64,
+    state: &JointState,
+) -> Option<String> {
+    let (before, last) = previous?;
+    let dt = time - before;
+    for (j, l) in robot.limits().iter().enumerate() {
+        let dv = (state.qd[j] - last.qd[j]).abs();
+        let da = (state.qdd[j] - last.qdd[j]).abs();
+        let velocity_jumps = if dt <= 1e-12 {
+            dv > 1e-6 * l.max_velocity
+        } else {
+            dv > l.max_acceleration * dt * (1.0 + RATIO_SLACK) + 1e-9
+        };
+        if velocity_jumps {
+            return Some(format!(
+                "joint {}'s velocity jumps from {} to {} deg/s",
+                j + 1,
+                short(rad_to_deg(last.qd[j])),
+                short(rad_to_deg(state.qd[j]))
+            ));
+        }
+        if dt <= 1e-12 && da > 1e-6 * l.max_acceleration {
+            return Some(format!(
+                "joint {}'s acceleration jumps from {} to {} deg/s^2",
+                j + 1,
+                short(rad_to_deg(last.qdd[j])),
+                short(rad_to_deg(state.qdd[j]))
+            ));
+        }
+    }
+    None
 }
 
 /// Checks one sample against the arm's hard limits.
@@ -426,12 +504,17 @@ fn report_hits(first_hit: Vec<Option<(f64, Hit)>>, mission: &Mission, report: &m
                              through joint positions clear of each other with `via`"
                 .to_string(),
         };
+        let label = match mission.instructions[i].kind {
+            InstructionKind::Move(_) => "during this motion",
+            InstructionKind::Wait(_) => "while the arm waits here",
+            _ => "here",
+        };
         report.diagnostics.push(at(
             mission,
             i,
             Code::Collision,
             format!("the {a} hits the {b} at t = {time:.3} s{how}"),
-            "during this motion".to_string(),
+            label.to_string(),
             help,
         ));
     }
@@ -460,4 +543,72 @@ pub fn point_speed_bound(
 ) -> f64 {
     let arms = lever_arms(robot, tool, block);
     (0..DOF).map(|j| qd_peak[j].abs() * arms[j]).sum::<f64>()
+}
+
+#[cfg(test)]
+mod tests {
+    use std::path::Path;
+    use std::sync::Arc;
+
+    use super::*;
+    use crate::lang::{MemoryLoader, load_source};
+    use crate::plan::spline::{Boundary, Spline};
+    use crate::plan::trajectory::SegmentKind;
+
+    /// A wait, then a joint move starting with `velocity` (rad/s, joint 1): a jump unless 0.
+    fn wait_then_move(velocity: f64) -> (Mission, Trajectory) {
+        let robot = Robot::zju1();
+        let text = "wait 1s\nmoveJ j(10, 0, 0, 0, 0, 0)\n";
+        let loaded = load_source(Path::new("t.arm"), text, &MemoryLoader::new(), &robot);
+        let end = Joints::from([10.0_f64.to_radians(), 0.0, 0.0, 0.0, 0.0, 0.0]);
+        let start = Boundary {
+            velocity: Joints::from([velocity, 0.0, 0.0, 0.0, 0.0, 0.0]),
+            acceleration: Joints::zeros(),
+        };
+        let spline = Spline::through(&[Joints::zeros(), end], &[1.0], &start, &Boundary::rest());
+        let trajectory = Trajectory {
+            segments: vec![
+                Segment {
+                    start: 0.0,
+                    duration: 1.0,
+                    instruction: 0,
+                    kind: SegmentKind::Wait,
+                    motion: Motion::Hold(Joints::zeros()),
+                },
+                Segment {
+                    start: 1.0,
+                    duration: 1.0,
+                    instruction: 1,
+                    kind: SegmentKind::MoveJ,
+                    motion: Motion::Spline {
+                        spline: Arc::new(spline),
+                        offset: 0.0,
+                    },
+                },
+            ],
+            events: Vec::new(),
+            start: Joints::zeros(),
+        };
+        (loaded.mission, trajectory)
+    }
+
+    #[test]
+    fn a_velocity_jump_between_segments_is_caught() {
+        let robot = Robot::zju1();
+        let (mission, smooth) = wait_then_move(0.0);
+        let report = verify(&smooth, &mission, &robot);
+        assert!(report.diagnostics.is_empty(), "{:?}", report.diagnostics);
+        let (mission, jumping) = wait_then_move(0.3);
+        let report = verify(&jumping, &mission, &robot);
+        let found: Vec<_> = report.diagnostics.iter().collect();
+        assert_eq!(found.len(), 1, "{found:?}");
+        assert_eq!(found[0].code, Code::Limit);
+        assert!(
+            found[0]
+                .message
+                .contains("joint 1's velocity jumps from 0 to 17.189 deg/s"),
+            "{}",
+            found[0].message
+        );
+    }
 }
