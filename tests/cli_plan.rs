@@ -233,6 +233,14 @@ fn bad_input_and_failed_plans_have_the_documented_exit_codes() {
             "/no/such/folder/out.csv",
         ],
         vec!["plan", "scripts/square.arm", "--rate", "100"],
+        vec![
+            "plan",
+            "scripts/square.arm",
+            "--csv",
+            "same.svg",
+            "--plot",
+            "same.svg",
+        ],
     ] {
         let out = arm(&args);
         assert_eq!(

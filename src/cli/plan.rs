@@ -70,6 +70,15 @@ pub(crate) fn run(args: &PlanArgs) -> Result<(), Failure> {
             return Err(Failure::Usage);
         }
     }
+    if let (Some(csv), Some(plot)) = (&args.csv, &args.plot) {
+        if csv == plot {
+            eprintln!(
+                "error: --csv and --plot both name {}; give them different files",
+                csv.display()
+            );
+            return Err(Failure::Usage);
+        }
+    }
     let result = check_file(&args.file, &robot, &start).map_err(|e| {
         eprintln!(
             "error: cannot read {}: {}",
