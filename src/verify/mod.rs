@@ -1,9 +1,11 @@
 //! Dense checks of a planned trajectory, part of `arm check`: the promise that a mission that
 //! passes will not hit a limit or a wall.
 //!
-//! 1. Every segment is sampled every [`SAMPLE_PERIOD`] (and at its ends): each joint's position,
-//!    velocity and acceleration against the arm's own limits (the worst excess per statement is
-//!    reported, with the time), and every `moveL` sample against its ideal pose (deviation and
+//! 1. Every segment is sampled every [`SAMPLE_PERIOD`] and at its ends (a hold at its ends
+//!    only): each joint's position, velocity and acceleration against the arm's own limits, and
+//!    their continuity (no jump where segments meet, no velocity change between samples faster
+//!    than the acceleration limit allows); the worst finding per statement is reported, with
+//!    the time. Every `moveL` sample is checked against its ideal pose (deviation and
 //!    orientation error) and its IK branch.
 //! 2. Collisions are probed by conservative advancement: after a probe finds clearance `c`, no
 //!    point of the arm can close it before `c / v` seconds, `v` bounding how fast any point moves
