@@ -56,6 +56,10 @@ pub enum Capture {
     Nothing(Option<CaptureMiss>),
 }
 
+/// A block let go this far (mm) inside what is under it rests on it: setting a block down
+/// presses it in a little, and the collision check allows as much.
+pub const SET_DOWN_TOLERANCE: f64 = 0.5;
+
 /// Where the blocks are.
 #[derive(Clone, Debug, PartialEq)]
 pub struct World {
@@ -65,6 +69,9 @@ pub struct World {
     pub held: Option<Held>,
     /// Height blocks fall to when nothing else is under them, mm.
     pub floor: f64,
+    /// The obstacles' footprints and tops, which a block can be set down on: `(min x, max x,
+    /// min y, max y, top z)`.
+    pub ledges: Vec<[f64; 5]>,
 }
 
 impl World {
@@ -82,6 +89,14 @@ impl World {
                 .collect(),
             held: None,
             floor: scene.table.map_or(0.0, |(z, _)| z),
+            ledges: scene
+                .obstacles
+                .iter()
+                .map(|o| {
+                    let (c, h) = (o.centre, o.size / 2.0);
+                    [c.x - h.x, c.x + h.x, c.y - h.y, c.y + h.y, c.z + h.z]
+                })
+                .collect(),
         }
     }
 
@@ -136,8 +151,9 @@ impl World {
     }
 
     /// Switches the suction off: the held block is let go, turns flat about its yaw and falls
-    /// onto what is under its centre (another block or the floor). Returns the block and how
-    /// far it fell (mm).
+    /// onto what is under its centre (another block, an obstacle, or the floor); a support it
+    /// was let go pressed into by at most [`SET_DOWN_TOLERANCE`] holds it. Returns the block
+    /// and how far it fell (mm).
     pub fn suction_off(&mut self, tool: &Pose) -> Option<(usize, f64)> {
         let held = self.held.take()?;
         let i = held.block;
@@ -145,6 +161,12 @@ impl World {
         let x_axis = released.rotation * Vector3::x();
         let yaw = x_axis.y.atan2(x_axis.x);
         let centre = released.translation.vector;
+        let reach = centre.z + SET_DOWN_TOLERANCE + 1e-9;
+        let ledges = self
+            .ledges
+            .iter()
+            .filter(|l| (l[0]..=l[1]).contains(&centre.x) && (l[2]..=l[3]).contains(&centre.y))
+            .map(|l| l[4]);
         let support = self
             .blocks
             .iter()
@@ -152,7 +174,8 @@ impl World {
             .filter(|(k, _)| *k != i)
             .filter(|(_, b)| b.covers(centre.x, centre.y))
             .map(|(_, b)| b.pose.translation.vector.z + b.size.z)
-            .filter(|top| *top <= centre.z + 1e-6)
+            .chain(ledges)
+            .filter(|top| *top <= reach)
             .fold(self.floor, f64::max);
         let fall = (centre.z - support).max(0.0);
         self.blocks[i].pose = Isometry3::from_parts(
@@ -223,5 +246,45 @@ mod tests {
         }
         let tilted = w.blocks[0].top() * UnitQuaternion::from_euler_angles(0.2, 0.0, 0.0);
         assert!(matches!(w.suction_on(&tilted, &cup()), Capture::Nothing(_)));
+    }
+
+    #[test]
+    fn a_block_set_down_pressed_in_rests_on_what_it_is_pressed_into() {
+        // Found in review: let go 0.3 mm inside the block below, it fell through to the table.
+        let mut w = World::new(&scene());
+        let over_a = w.blocks[0].top();
+        assert_eq!(w.suction_on(&over_a, &cup()), Capture::Took(0));
+        let pressed = Translation3::new(0.0, 0.0, 30.0 - 0.3) * w.blocks[1].top();
+        w.carry(&pressed);
+        let (_, fall) = w.suction_off(&pressed).expect("a block was held");
+        assert!(fall.abs() < 1e-9, "{fall}");
+        assert!((w.blocks[0].pose.translation.vector.z - 30.0).abs() < 1e-9);
+        // Pressed deeper than the tolerance, it is not resting on it: the check's business.
+        let mut w = World::new(&scene());
+        assert_eq!(w.suction_on(&over_a, &cup()), Capture::Took(0));
+        let sunk = Translation3::new(0.0, 0.0, 30.0 - 2.0) * w.blocks[1].top();
+        w.carry(&sunk);
+        let _ = w.suction_off(&sunk);
+        assert!(w.blocks[0].pose.translation.vector.z < 1e-9);
+    }
+
+    #[test]
+    fn a_block_let_go_over_an_obstacle_lands_on_it() {
+        let span = Span::new(FileId(0), 0, 0);
+        let mut with_pond = scene();
+        with_pond.obstacles.push(crate::lang::mission::Obstacle {
+            name: "pond".to_string(),
+            centre: Vector3::new(300.0, 200.0, 25.0),
+            size: Vector3::new(100.0, 100.0, 50.0),
+            span,
+        });
+        let mut w = World::new(&with_pond);
+        let over_a = w.blocks[0].top();
+        assert_eq!(w.suction_on(&over_a, &cup()), Capture::Took(0));
+        let above_pond = Translation3::new(0.0, 200.0, 51.0) * over_a;
+        w.carry(&above_pond);
+        let (_, fall) = w.suction_off(&above_pond).expect("a block was held");
+        assert!((fall - 1.0).abs() < 1e-9, "{fall}");
+        assert!((w.blocks[0].pose.translation.vector.z - 50.0).abs() < 1e-9);
     }
 }
