@@ -137,6 +137,11 @@ impl SCurve {
             state = advance(&phase.at_start, duration);
             t += duration;
         }
+        // Limits too small for floating point (1e-50 deg/s^2) make the phases vanish: a
+        // profile that does not cover its distance is no profile.
+        if !t.is_finite() || (state.s - distance).abs() > 1e-6 * distance.max(1.0) {
+            return None;
+        }
         Some(SCurve {
             phases,
             base_duration: t,
@@ -156,8 +161,15 @@ impl SCurve {
         match SCurve::plan(distance, 0.0, 0.0, limits) {
             Some(p) => p,
             // From rest to rest the lowest peak speed is 0, which covers no distance, so the
-            // bisection always finds the peak; this arm is the zero-distance profile.
-            None => SCurve::still(),
+            // bisection finds the peak whenever the limits are numbers that can be worked with.
+            None if distance <= 0.0 => SCurve::still(),
+            // Limits so small that the arithmetic gives up (1e-50 deg/s^2): a profile that
+            // never arrives, which the planner refuses as too long.
+            None => SCurve {
+                base_duration: f64::INFINITY,
+                distance,
+                ..SCurve::still()
+            },
         }
     }
 
@@ -308,6 +320,18 @@ mod tests {
             assert!((st.a - last.a).abs() < 2.0 * dt * L.j);
             last = st;
         }
+    }
+
+    #[test]
+    fn limits_too_small_to_compute_give_no_profile() {
+        let tiny = Limits {
+            v: 1.0,
+            a: 1e-52,
+            j: 30.0,
+        };
+        assert!(SCurve::plan(1.0, 0.0, 0.0, &tiny).is_none());
+        assert!(SCurve::rest_to_rest(1.0, &tiny).duration().is_infinite());
+        assert!(SCurve::rest_to_rest(0.0, &tiny).duration().abs() < 1e-300);
     }
 
     #[test]
