@@ -611,6 +611,40 @@ fn a_line_that_only_turns_the_tool_flies_without_a_jump() {
 }
 
 #[test]
+fn turns_fly_into_turns_and_fast_lines_into_joint_moves() {
+    // Found in review: two lines that only turn the tool matched their speeds in mm/s (zero),
+    // and a joint move could not take over from a line handing over at a joint's full speed.
+    let robot = Robot::zju1();
+    for text in [
+        "let A = p(250, -100, 200, 180, 0, 0)\nmoveJ A\nmoveL reltool(A, 0, 0, 0, 0, 0, 30) fly\n\
+         moveL reltool(A, 0, 0, 0, 0, 0, 60)\n",
+        "let A = p(250, -100, 200, 180, 0, 0)\nmoveJ A\n\
+         moveL offset(A, 0, 200, 0) speed 800mm/s fly\nmoveJ j(30, 10, 10, 10, 10, 10)\n",
+    ] {
+        let (_, trajectory) = planned(text);
+        let (q, qd, qdd) = join_jumps(&trajectory);
+        assert!(
+            q < 1e-9 && qd < 1e-8 && qdd < 1e-6,
+            "{text}: {q} {qd} {qdd}"
+        );
+        let step = worst_velocity_step(&trajectory, &robot, 1e-3);
+        assert!(
+            step <= 1.0 + 1e-6,
+            "{text}: velocity changes at {step} x the limit"
+        );
+        // Not stopping at the join.
+        let join = trajectory
+            .segments
+            .iter()
+            .filter(|s| s.duration > 0.0)
+            .nth(1)
+            .expect("two");
+        let end = trajectory.sample(join.start + join.duration).state;
+        assert!(end.qd.amax() > 0.05, "{text}: stops at the join");
+    }
+}
+
+#[test]
 fn lines_flying_with_one_duration_keep_their_speeds_matched() {
     let robot = Robot::zju1();
     let (_, trajectory) = planned(

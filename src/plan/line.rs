@@ -203,6 +203,16 @@ impl LinePath {
         self.length() < 1e-9 && self.rotation_delta.norm() < 1e-12
     }
 
+    /// How long the path is for timing the joins between lines, mm: the distance travelled,
+    /// and the angle turned times the robot's characteristic length, combined as a norm.
+    /// Lines that fly into each other have parallel twists, so matching this per second
+    /// matches their whole tool velocity, also for a line that only turns the tool (whose
+    /// length is 0).
+    pub fn extent(&self) -> f64 {
+        let turn = self.rotation_delta.norm() * self.robot.characteristic_length();
+        self.length().hypot(turn)
+    }
+
     /// The tool twist per unit `u` (mm and rad), base frame.
     pub fn twist(&self) -> Vector6<f64> {
         self.twist
@@ -330,8 +340,8 @@ pub struct LineProfile {
 
 impl LineProfile {
     /// Times `path` under `limits`, entering at most at `entry` and leaving at most at `exit`
-    /// (tool speeds, mm/s; 0 for rest). The speeds it uses may be lower; read them back with
-    /// [`LineProfile::entry_speed`] and [`LineProfile::exit_speed`].
+    /// (path speeds, see [`LinePath::extent`]; 0 for rest). The speeds it uses may be lower;
+    /// read them back with [`LineProfile::entry_speed`] and [`LineProfile::exit_speed`].
     pub fn plan(path: LinePath, limits: &LineLimits, entry: f64, exit: f64) -> LineProfile {
         if path.is_still() {
             return LineProfile {
@@ -342,10 +352,11 @@ impl LineProfile {
         }
         let fine = zone_bounds(path.grid.len() - 1);
         let (bounds, mut caps) = merged(&fine, &zone_caps(&path, limits, &fine));
-        // Tool speeds (mm/s) to path-parameter speeds; a pure rotation has no tool speed limit.
+        // Path speeds to path-parameter speeds.
+        let extent = path.extent();
         let per_mm = |speed: f64| {
-            if path.length() > 0.0 {
-                speed / path.length()
+            if extent > 0.0 {
+                speed / extent
             } else if speed > 0.0 {
                 f64::INFINITY
             } else {
@@ -416,14 +427,15 @@ impl LineProfile {
         self.zones.last().map_or(0.0, |z| z.profile.end_speed())
     }
 
-    /// Tool speed at the start, mm/s.
+    /// Path speed at the start ([`LinePath::extent`] per second): what lines flying into each
+    /// other agree on.
     pub fn entry_speed(&self) -> f64 {
-        self.zones.first().map_or(0.0, |z| z.profile.start_speed()) * self.path.length()
+        self.entry_rate() * self.path.extent()
     }
 
-    /// Tool speed at the end, mm/s.
+    /// Path speed at the end.
     pub fn exit_speed(&self) -> f64 {
-        self.zones.last().map_or(0.0, |z| z.profile.end_speed()) * self.path.length()
+        self.exit_rate() * self.path.extent()
     }
 
     /// Path parameter `u`, its rate and acceleration at time `t`.

@@ -35,6 +35,14 @@ use crate::lang::mission::{Instruction, InstructionKind, Mission, Move, MoveKind
 use crate::lang::value::short;
 use crate::robot::{DOF, IkError, Joints, Robot};
 
+/// Where a line flies into or out of a joint move, the share of each joint's speed and
+/// acceleration limits the line may hand over at: the joint move's spline needs room to take
+/// it over.
+pub const HANDOVER: f64 = 0.9;
+
+/// The hand-over shares tried in turn when a joint move cannot take over at the one before.
+const HANDOVER_TRIES: [f64; 4] = [HANDOVER, 0.5, 0.2, 0.05];
+
 /// The longest motion the planner accepts, s: the dense check samples every millisecond of it.
 pub const MAX_MOTION_DURATION: f64 = 3600.0;
 /// The longest `wait`, s.
@@ -60,6 +68,7 @@ pub fn plan(
         },
         time: 0.0,
         q: start,
+        handover: HANDOVER,
     };
     let n = mission.instructions.len().min(steps.len());
     let mut i = 0;
@@ -172,6 +181,8 @@ struct Planner<'a> {
     trajectory: Trajectory,
     time: f64,
     q: Joints,
+    /// The share of the joint limits a line hands over at to a joint move (see [`HANDOVER`]).
+    handover: f64,
 }
 
 impl Planner<'_> {
@@ -226,6 +237,45 @@ impl Planner<'_> {
 
     /// Plans the chain of motions from instruction `first` to `last`.
     fn chain(&mut self, first: usize, last: usize, steps: &[&Step]) {
+        // A joint move may not manage to take over from a fast line (or hand over to one):
+        // then the lines hand over slower, and the chain is planned again.
+        let outer = std::mem::take(&mut self.diagnostics);
+        let (segments, events, time, q) = (
+            self.trajectory.segments.len(),
+            self.trajectory.events.len(),
+            self.time,
+            self.q,
+        );
+        for (attempt, handover) in HANDOVER_TRIES.iter().enumerate() {
+            self.handover = *handover;
+            self.chain_once(first, last, steps);
+            let mixed = self.chain_mixes_lines_and_joints(first, last);
+            if !self.diagnostics.has_errors() || !mixed || attempt + 1 == HANDOVER_TRIES.len() {
+                break;
+            }
+            self.trajectory.segments.truncate(segments);
+            self.trajectory.events.truncate(events);
+            (self.time, self.q) = (time, q);
+            self.diagnostics = Diagnostics::new();
+        }
+        let found = std::mem::replace(&mut self.diagnostics, outer);
+        self.diagnostics.extend(found);
+    }
+
+    /// Whether the chain from `first` to `last` has both lines and joint moves.
+    fn chain_mixes_lines_and_joints(&self, first: usize, last: usize) -> bool {
+        let kinds: Vec<MoveKind> = self.mission.instructions[first..=last]
+            .iter()
+            .filter_map(|i| match &i.kind {
+                InstructionKind::Move(mv) => Some(mv.kind),
+                _ => None,
+            })
+            .collect();
+        kinds.contains(&MoveKind::Linear) && kinds.contains(&MoveKind::Joint)
+    }
+
+    /// Plans the chain once, lines handing over at `self.handover`.
+    fn chain_once(&mut self, first: usize, last: usize, steps: &[&Step]) {
         let mut motions: Vec<ChainMotion<'_>> = Vec::new();
         let instructions = &self.mission.instructions;
         for (k, (instruction, step)) in instructions
@@ -362,7 +412,9 @@ impl Planner<'_> {
             {
                 let (ta, tb) = (pa.twist(), pb.twist());
                 let cos = ta.dot(&tb) / (ta.norm() * tb.norm()).max(1e-300);
-                if pa.is_still() || pb.is_still() || cos > 1.0 - 1e-9 {
+                // In line to within 0.002 deg: the velocity change is below what the dense
+                // check counts as a jump.
+                if pa.is_still() || pb.is_still() || cos > 1.0 - 5e-10 {
                     continue;
                 }
                 let la = pa.twist().fixed_rows::<3>(0).into_owned();
@@ -418,8 +470,9 @@ impl Planner<'_> {
             .iter()
             .map(|p| matches!(p, Part::Line { .. }))
             .collect();
-        let entry_cap = |k: usize| if k == 0 { 0.0 } else { f64::INFINITY };
-        let exit_cap = |k: usize| if k + 1 == count { 0.0 } else { f64::INFINITY };
+        let (entry_caps, exit_caps) = self.boundary_caps(motions, parts);
+        let entry_cap = |k: usize| entry_caps[k];
+        let exit_cap = |k: usize| exit_caps[k];
         // Backward: each line's exit is capped by the entry the next line can take.
         for k in (0..count).rev().filter(|&k| kinds[k]) {
             let exit = if k + 1 < count && kinds[k + 1] {
@@ -442,6 +495,62 @@ impl Planner<'_> {
         self.stretch_lines(motions, parts);
     }
 
+    /// The most each line part may enter and leave at, as far as its other neighbours go: at
+    /// rest at the ends of the chain; next to a joint move, no faster than the joint move can
+    /// take over or hand over (each joint within [`HANDOVER`] of its speed and acceleration
+    /// limits); next to another line, unbounded here (the lines agree between them).
+    fn boundary_caps(&self, motions: &[ChainMotion<'_>], parts: &[Part]) -> (Vec<f64>, Vec<f64>) {
+        let count = parts.len();
+        let joints_at = |k: Option<usize>| {
+            k.and_then(|k| parts.get(k))
+                .is_some_and(|p| matches!(p, Part::Joints { .. }))
+        };
+        let cap = |k: usize, at_end: bool| -> f64 {
+            let Part::Line {
+                motion,
+                path: Some(path),
+                ..
+            } = &parts[k]
+            else {
+                return f64::INFINITY;
+            };
+            let limits = line_limits(self.robot, motions[*motion].mv);
+            let (dq, ddq) = path.rates_at_end(at_end);
+            let rate = (0..DOF)
+                .map(|j| {
+                    let l = &limits.joints[j];
+                    let by_speed = self.handover * l.v / dq[j].abs();
+                    let by_accel = (self.handover * l.a / ddq[j].abs()).sqrt();
+                    by_speed.min(by_accel)
+                })
+                .fold(f64::INFINITY, f64::min);
+            rate * path.extent()
+        };
+        let entry = (0..count)
+            .map(|k| {
+                if k == 0 {
+                    0.0
+                } else if joints_at(k.checked_sub(1)) {
+                    cap(k, false)
+                } else {
+                    f64::INFINITY
+                }
+            })
+            .collect();
+        let exit = (0..count)
+            .map(|k| {
+                if k + 1 == count {
+                    0.0
+                } else if joints_at(Some(k + 1)) {
+                    cap(k, true)
+                } else {
+                    f64::INFINITY
+                }
+            })
+            .collect();
+        (entry, exit)
+    }
+
     /// `in D` on lines: stretch them, then let neighbouring lines meet the stretched speeds.
     fn stretch_lines(&mut self, motions: &[ChainMotion<'_>], parts: &mut [Part]) {
         let count = parts.len();
@@ -449,13 +558,8 @@ impl Planner<'_> {
             .iter()
             .map(|p| matches!(p, Part::Line { .. }))
             .collect();
-        let rest_cap = |k: usize, exit: bool| {
-            if (exit && k + 1 == count) || (!exit && k == 0) {
-                0.0
-            } else {
-                f64::INFINITY
-            }
-        };
+        let (entry_caps, exit_caps) = self.boundary_caps(motions, parts);
+        let rest_cap = |k: usize, exit: bool| if exit { exit_caps[k] } else { entry_caps[k] };
         let mut stretched = vec![false; count];
         for (k, part) in parts.iter_mut().enumerate() {
             let Part::Line {
@@ -536,9 +640,9 @@ impl Planner<'_> {
                 "with this duration, the line cannot meet the line it flies with at one speed",
             )
             .label(format!(
-                "the lines would meet at {} mm/s and {} mm/s",
-                short(exit),
-                short(entry)
+                "the lines would meet at {} and {}",
+                speed_words(&parts[k - 1], true),
+                speed_words(&parts[k], false)
             ))
             .help(
                 "in a group of lines that fly into each other, give `in` to one line only, or \
@@ -744,6 +848,12 @@ impl Planner<'_> {
         } else {
             SCurve::still()
         };
+        if !profile.duration().is_finite() {
+            let instruction = &self.mission.instructions[m.index];
+            let span = m.mv.duration.map_or(instruction.span, |(_, s)| s);
+            self.report(instruction, too_short(span, f64::NAN, f64::INFINITY));
+            return false;
+        }
         if let Some((d, span)) = m.mv.duration {
             let natural = profile.duration();
             if d + 1e-9 < natural {
@@ -777,7 +887,32 @@ impl Planner<'_> {
     }
 }
 
-/// The tool speed where a line part ends, mm/s (`None` for a joint part).
+/// The tool's speed where a line part ends or starts, in words: `80 mm/s`, or `40 deg/s` for
+/// a line that only turns the tool.
+fn speed_words(part: &Part, at_end: bool) -> String {
+    let Part::Line {
+        profile: Some(p), ..
+    } = part
+    else {
+        return String::new();
+    };
+    let rate = if at_end {
+        p.exit_rate()
+    } else {
+        p.entry_rate()
+    };
+    let path = p.path();
+    if path.length() > 0.0 {
+        format!("{:.1} mm/s", rate * path.length())
+    } else {
+        format!(
+            "{:.1} deg/s",
+            rad_to_deg(rate * path.twist().fixed_rows::<3>(3).norm())
+        )
+    }
+}
+
+/// The path speed where a line part ends (`None` for a joint part).
 fn line_exit(part: &Part) -> Option<f64> {
     match part {
         Part::Line {
@@ -787,7 +922,7 @@ fn line_exit(part: &Part) -> Option<f64> {
     }
 }
 
-/// The tool speed where a line part starts, mm/s (`None` for a joint part).
+/// The path speed where a line part starts (`None` for a joint part).
 fn line_entry(part: &Part) -> Option<f64> {
     match part {
         Part::Line {
@@ -797,7 +932,7 @@ fn line_entry(part: &Part) -> Option<f64> {
     }
 }
 
-/// The tool speed where line part `k` ends (`exit`) or starts; unbounded for a joint part.
+/// The path speed where line part `k` ends (`exit`) or starts; unbounded for a joint part.
 fn line_speed(parts: &[Part], k: usize, exit: bool) -> f64 {
     match &parts[k] {
         Part::Line {
@@ -910,6 +1045,15 @@ fn overshoot(spline: &Spline, robot: &Robot) -> Option<(usize, f64, f64)> {
 }
 
 fn too_short(span: crate::lang::source::Span, asked: f64, shortest: f64) -> Diagnostic {
+    if !shortest.is_finite() {
+        return Diagnostic::error(
+            Code::Range,
+            span,
+            "this motion cannot be timed within its speed, acceleration and jerk settings",
+        )
+        .label("no duration fits")
+        .help("the settings in effect are too small to work with; raise them");
+    }
     Diagnostic::error(
         Code::Duration,
         span,
