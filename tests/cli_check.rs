@@ -245,4 +245,16 @@ fn from_is_the_start_even_without_a_motion() {
     let v = json(&out);
     assert_eq!(v["diagnostics"][0]["code"], "arm::collision", "{v}");
     assert_eq!(v["diagnostics"][0]["line"], 2, "{v}");
+    // Also when nothing takes time: the start state itself is probed.
+    std::fs::write(&script, "table z 0mm\nlog \"here\"\n").expect("the script");
+    let out = arm(&[
+        "check",
+        path,
+        "--from",
+        "j(0, 90, 90, 0, 0, 0)",
+        "--format",
+        "json",
+    ]);
+    assert_eq!(code(&out), 1);
+    assert_eq!(json(&out)["diagnostics"][0]["code"], "arm::collision");
 }

@@ -39,11 +39,12 @@ pub(crate) struct Row {
     pub(crate) line: usize,
 }
 
-/// The sample times at `rate` Hz: `k / rate` up to the duration, and the end itself.
+/// The sample times at `rate` Hz: `k / rate` up to the duration, and the end itself unless it
+/// is within the CSV's 1 µs resolution of the last of those (two rows never show one time).
 pub(crate) fn times(duration: f64, rate: f64) -> impl Iterator<Item = f64> {
     let steps = (duration * rate + 1e-9).floor().max(0.0) as usize;
     let last_on_grid = steps as f64 / rate;
-    let end = (duration - last_on_grid > 1e-9).then_some(duration);
+    let end = (duration - last_on_grid >= 1e-6).then_some(duration);
     (0..=steps).map(move |k| k as f64 / rate).chain(end)
 }
 
@@ -155,6 +156,9 @@ mod tests {
         assert_eq!(t, vec![0.0, 0.001, 0.002, 0.003]);
         assert_eq!(times(0.0, 1000.0).collect::<Vec<_>>(), vec![0.0]);
         assert_eq!(times(2.0, 10.0).count(), 21);
+        // An end within a microsecond of the grid is the grid's last row.
+        assert_eq!(times(0.002_000_2, 1000.0).count(), 3);
+        assert_eq!(times(2e-7, 1000.0).collect::<Vec<_>>(), vec![0.0]);
     }
 
     #[test]

@@ -24,8 +24,8 @@ use crate::robot::{DOF, Joints, Robot};
 use crate::world::BlockState;
 
 /// A carried block may sink this far (mm) into the table or the block it is set on and still
-/// only rest on it.
-pub const RESTING_TOLERANCE: f64 = 0.5;
+/// only rest on it (what the world lets a block be set down pressed in by).
+pub const RESTING_TOLERANCE: f64 = crate::world::SET_DOWN_TOLERANCE;
 
 /// What can be hit.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -335,15 +335,17 @@ impl World {
         let flange = frames[DOF];
         let reach = tool.translation.vector;
         let length = reach.norm();
-        if length > model.tool_radius && model.tool_radius > 0.0 {
-            // The capsule's cap ends at the tool point, as a pen's tip does.
-            let end = reach * (1.0 - model.tool_radius / length);
+        if length > 1e-9 && model.tool_radius > 0.0 {
+            // The capsule's cap ends at the tool point, as a pen's tip does; a tool shorter
+            // than the stick is thick is a ball reaching just to its point.
+            let radius = model.tool_radius.min(length / 2.0);
+            let end = reach * (1.0 - radius / length);
             let tip = flange * Point3::from(end);
             moving.push(Placed::capsule(
                 Thing::Tool,
                 flange.translation.vector,
                 tip.coords,
-                model.tool_radius,
+                radius,
             ));
         }
         if let Some((k, b)) = held {

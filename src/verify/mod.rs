@@ -251,10 +251,26 @@ fn jump(
     let (before, last) = previous?;
     let dt = time - before;
     for (j, l) in robot.limits().iter().enumerate() {
+        let dq = (state.q[j] - last.q[j]).abs();
+        let position_jumps = if dt <= 1e-12 {
+            dq > 1e-9
+        } else {
+            dq > l.max_velocity * dt * (1.0 + RATIO_SLACK) + 1e-9
+        };
+        if position_jumps {
+            return Some(format!(
+                "joint {} jumps from {} to {} deg",
+                j + 1,
+                short(rad_to_deg(last.q[j])),
+                short(rad_to_deg(state.q[j]))
+            ));
+        }
         let dv = (state.qd[j] - last.qd[j]).abs();
         let da = (state.qdd[j] - last.qdd[j]).abs();
+        // Where segments meet, a change the limit would allow within a hundredth of a sample
+        // period is rounding (lines meeting at under 0.002 deg, as typed coordinates give).
         let velocity_jumps = if dt <= 1e-12 {
-            dv > 1e-6 * l.max_velocity
+            dv > 0.01 * l.max_acceleration * SAMPLE_PERIOD
         } else {
             dv > l.max_acceleration * dt * (1.0 + RATIO_SLACK) + 1e-9
         };
@@ -266,7 +282,7 @@ fn jump(
                 short(rad_to_deg(state.qd[j]))
             ));
         }
-        if dt <= 1e-12 && da > 1e-6 * l.max_acceleration {
+        if dt <= 1e-12 && da > 1e-4 * l.max_acceleration {
             return Some(format!(
                 "joint {}'s acceleration jumps from {} to {} deg/s^2",
                 j + 1,
@@ -401,19 +417,6 @@ fn collisions(
         if let InstructionKind::Move(mv) = &mission.instructions[seg.instruction].kind {
             tool = mv.tool;
         }
-        if let Some(event) = event_of(seg, trajectory) {
-            let flange = robot.flange(&seg.sample(0.0).q);
-            match event {
-                EventKind::Suction(true) => {
-                    let _ = world.suction_on(&flange, robot.suction());
-                }
-                EventKind::Suction(false) => {
-                    let _ = world.suction_off(&flange);
-                }
-                EventKind::Log(_) => {}
-            }
-            continue;
-        }
         let arms = lever_arms(robot, &tool, largest_block);
         // Two moving parts can close on each other at the sum of their speeds.
         let bound = 2.0 * (0..DOF).map(|j| speeds[k][j] * arms[j]).sum::<f64>() * 1.05;
@@ -479,6 +482,20 @@ fn collisions(
             while t < to {
                 probe_at(t, report);
                 t += SAMPLE_PERIOD;
+            }
+        }
+        // An event happens after the arm has been probed where it is (which also probes the
+        // start of a mission that begins with one).
+        if let Some(event) = event_of(seg, trajectory) {
+            let flange = robot.flange(&seg.sample(0.0).q);
+            match event {
+                EventKind::Suction(true) => {
+                    let _ = world.suction_on(&flange, robot.suction());
+                }
+                EventKind::Suction(false) => {
+                    let _ = world.suction_off(&flange);
+                }
+                EventKind::Log(_) => {}
             }
         }
     }
