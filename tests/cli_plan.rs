@@ -78,9 +78,11 @@ fn json_has_the_documented_fields_and_they_agree() {
     assert!((end - v["duration_s"].as_f64().expect("duration")).abs() < 1e-9);
     let peak = v["peak_velocity_ratio"].as_f64().expect("peak");
     assert!(
-        (peak - max_velocity).abs() < 1e-12 && peak <= 1.0 + 1e-6 && peak > 0.9,
+        (peak - max_velocity).abs() < 1e-12 && peak <= 1.0 && peak > 0.9,
         "{peak}"
     );
+    let accel = v["peak_acceleration_ratio"].as_f64().expect("peak");
+    assert!(accel <= 1.0 && accel > 0.9, "{accel}");
     assert!(v["max_line_deviation_mm"].as_f64().expect("deviation") <= 0.01);
     assert!(v["min_clearance_mm"].as_f64().expect("clearance") > 0.0);
     assert_eq!(v["ok"], true);

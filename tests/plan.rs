@@ -17,9 +17,6 @@ use proptest::prelude::*;
 
 use crate::common::pose_error;
 
-/// Ratios above 1 by less than this are floating-point rounding, not an excess.
-const RATIO_SLACK: f64 = 1e-6;
-
 struct Fs;
 
 impl Loader for Fs {
@@ -212,16 +209,14 @@ fn no_script_exceeds_a_joint_limit_at_any_millisecond() {
     let mut at_the_limit = 0;
     for (name, _, trajectory) in real_trajectories() {
         let (position, velocity, acceleration) = sampled_peaks(&trajectory, &robot);
+        // Not even by rounding: the planner keeps a margin of 1e-12 of each limit for it.
         assert!(
             position <= LIMIT_TOLERANCE,
             "{name}: {position} rad past a limit"
         );
+        assert!(velocity <= 1.0, "{name}: speed at {velocity} of the limit");
         assert!(
-            velocity <= 1.0 + RATIO_SLACK,
-            "{name}: speed at {velocity} of the limit"
-        );
-        assert!(
-            acceleration <= 1.0 + RATIO_SLACK,
+            acceleration <= 1.0,
             "{name}: acceleration at {acceleration}"
         );
         if velocity > 0.999 || acceleration > 0.999 {
@@ -491,7 +486,7 @@ fn via_points_are_passed_with_continuous_motion() {
         assert!(nearest < 0.5, "via {:?} missed by {nearest}", via.target);
     }
     let (_, velocity, acceleration) = sampled_peaks(&trajectory, &robot);
-    assert!(velocity <= 1.0 + RATIO_SLACK && acceleration <= 1.0 + RATIO_SLACK);
+    assert!(velocity <= 1.0 && acceleration <= 1.0);
     // Continuous velocity and acceleration inside the spline: no sample-to-sample step larger
     // than the jerk limit allows.
     let jerk = armscript::lang::mission::DEFAULT_JOINT_JERK_DEG.to_radians();
@@ -850,8 +845,8 @@ proptest! {
         if let Some(trajectory) = &outcome.trajectory {
             let (position, velocity, acceleration) = sampled_peaks(trajectory, &robot);
             prop_assert!(position <= LIMIT_TOLERANCE, "{text}\n{position}");
-            prop_assert!(velocity <= 1.0 + RATIO_SLACK, "{text}\nspeed ratio {velocity}");
-            prop_assert!(acceleration <= 1.0 + RATIO_SLACK, "{text}\nacceleration ratio {acceleration}");
+            prop_assert!(velocity <= 1.0, "{text}\nspeed ratio {velocity}");
+            prop_assert!(acceleration <= 1.0, "{text}\nacceleration ratio {acceleration}");
             let (q, qd, qdd) = join_jumps(trajectory);
             prop_assert!(q < 1e-9 && qd < 1e-8 && qdd < 1e-6, "{text}\njumps {q} {qd} {qdd}");
             let step = worst_velocity_step(trajectory, &robot, 1e-3);

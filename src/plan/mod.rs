@@ -126,17 +126,29 @@ fn chain_end(mission: &Mission, first: usize) -> usize {
     }
 }
 
+/// The share of a limit the planner leaves unused so that floating-point rounding in the
+/// sampled profiles can never carry a sample past the limit itself (a time cost of 1e-12).
+const ROUNDING_MARGIN: f64 = 1e-12;
+
+/// How much shorter than the shortest feasible duration an `in D` may be and still be taken
+/// (as the shortest), s: durations that differ only by rounding are the same duration.
+const DURATION_TOLERANCE: f64 = 1e-9;
+
 /// The joint limits a motion runs under: the arm's limits scaled by the `speed` and `accel`
-/// ratios, capped by absolute caps, with the jerk setting.
+/// ratios, capped by absolute caps, with the jerk setting, less the [`ROUNDING_MARGIN`].
 pub fn joint_limits(robot: &Robot, mv: &Move) -> [Limits; DOF] {
     let l = &mv.limits;
+    let keep = 1.0 - ROUNDING_MARGIN;
     std::array::from_fn(|i| {
         let arm = &robot.limits()[i];
         Limits {
-            v: (arm.max_velocity * l.joint_speed).min(l.joint_speed_cap.unwrap_or(f64::INFINITY)),
-            a: (arm.max_acceleration * l.joint_accel)
-                .min(l.joint_accel_cap.unwrap_or(f64::INFINITY)),
-            j: l.joint_jerk,
+            v: keep
+                * (arm.max_velocity * l.joint_speed)
+                    .min(l.joint_speed_cap.unwrap_or(f64::INFINITY)),
+            a: keep
+                * (arm.max_acceleration * l.joint_accel)
+                    .min(l.joint_accel_cap.unwrap_or(f64::INFINITY)),
+            j: keep * l.joint_jerk,
         }
     })
 }
@@ -573,7 +585,7 @@ impl Planner<'_> {
             let m = &motions[*motion];
             if let Some((d, span)) = m.mv.duration {
                 let natural = profile.duration();
-                if d + 1e-9 < natural {
+                if d + DURATION_TOLERANCE < natural {
                     let instruction = &self.mission.instructions[m.index];
                     self.diagnostics
                         .push(too_short(span, d, natural).called_from(&instruction.calls));
@@ -856,7 +868,7 @@ impl Planner<'_> {
         }
         if let Some((d, span)) = m.mv.duration {
             let natural = profile.duration();
-            if d + 1e-9 < natural {
+            if d + DURATION_TOLERANCE < natural {
                 let instruction = &self.mission.instructions[m.index];
                 self.report(instruction, too_short(span, d, natural));
                 return false;
@@ -1063,7 +1075,7 @@ fn too_short(span: crate::lang::source::Span, asked: f64, shortest: f64) -> Diag
     .help(format!(
         "the shortest feasible duration is {:.3} s; write `in {}s` or more, or leave `in` out",
         shortest,
-        short((shortest * 1000.0).ceil() / 1000.0)
+        short(((shortest - DURATION_TOLERANCE) * 1000.0).ceil() / 1000.0)
     ))
 }
 
