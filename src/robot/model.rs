@@ -240,6 +240,12 @@ impl Robot {
         &self.limits
     }
 
+    /// An upper bound on the distance from the base frame to the flange in any pose: the sum
+    /// of every link's length and offset, mm.
+    pub fn span(&self) -> f64 {
+        self.dh.iter().map(|l| l.a.abs() + l.d.abs()).sum()
+    }
+
     /// The tool pose relative to frame 6.
     pub fn tool(&self) -> &Isometry3<f64> {
         &self.tool

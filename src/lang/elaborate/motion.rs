@@ -6,7 +6,7 @@ use crate::lang::ast::{self, Axis, Expr, MotionOption, OptionKind, Setting};
 use crate::lang::mission::{InstructionKind, Limits, Move, MoveKind, Target, Waypoint};
 use crate::lang::source::Span;
 use crate::lang::units::Dim;
-use crate::lang::value::Value;
+use crate::lang::value::{Value, short};
 use crate::robot::{Branch, Elbow, Joints, Shoulder, Wrist};
 
 /// A speed or acceleration as written: a ratio, or an absolute quantity.
@@ -406,8 +406,36 @@ impl Elaborator<'_> {
                 let v = self.eval(e, ctx);
                 match v {
                     Ok(Value::Pose(p)) => {
-                        ctx.settings.tool = p;
-                        Ok(())
+                        // Scaled first: the norm of (1e300, 0, 0) would overflow.
+                        let v = p.translation.vector;
+                        let scale = v.amax();
+                        let length = if scale > 0.0 {
+                            scale * (v / scale).norm()
+                        } else {
+                            0.0
+                        };
+                        let span = self.robot.span();
+                        if length > span {
+                            let d = Diagnostic::error(
+                                Code::Range,
+                                e.span,
+                                format!(
+                                    "a tool point {} mm from the cup is beyond the arm's \
+                                     {} mm reach",
+                                    short(length),
+                                    short(span)
+                                ),
+                            )
+                            .label("the tool point, relative to the suction tip")
+                            .help(
+                                "give the tool point's offset from the suction tip in mm, \
+                                 e.g. `tool p(0, 0, 40, 0, 0, 0)` for a 40 mm pen",
+                            );
+                            Err(self.report_in(ctx, d))
+                        } else {
+                            ctx.settings.tool = p;
+                            Ok(())
+                        }
                     }
                     Ok(other) => Err(self.wrong_kind(&other, e.span, "a pose", ctx)),
                     Err(r) => Err(r),
