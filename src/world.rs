@@ -189,9 +189,7 @@ impl World {
 impl BlockState {
     /// Whether the point `(x, y)` lies over the block's top face.
     fn covers(&self, x: f64, y: f64) -> bool {
-        let local =
-            self.pose.inverse() * nalgebra::Point3::new(x, y, self.pose.translation.vector.z);
-        local.x.abs() <= 0.5 * self.size.x && local.y.abs() <= 0.5 * self.size.y
+        crate::geometry::Solid::block(&self.pose, &self.size).covers(x, y)
     }
 }
 

@@ -1,11 +1,13 @@
 //! Static checks on a mission, before any trajectory exists: every target resolved to a joint
 //! state within limits (and on the requested or required branch), `fly` only where the arm can
-//! fly through, `suction on` only where a block can be taken.
+//! fly through, `suction on` only where a block can be taken, and a scene whose blocks stand
+//! where blocks can stand.
 //!
 //! Pure: the mission and robot in, diagnostics and the resolved joint states out.
 
 mod fly;
 mod resolve;
+mod scene;
 
 use crate::diagnostic::Diagnostics;
 use crate::lang::mission::Mission;
@@ -56,36 +58,8 @@ impl Checked {
 /// Checks `mission` for `robot`, starting from the joint state `start`.
 pub fn check(mission: &Mission, robot: &Robot, start: &Joints) -> Checked {
     let mut diagnostics = Diagnostics::new();
-    scene(mission, &mut diagnostics);
+    scene::check(&mission.scene, &mut diagnostics);
     fly::check(mission, &mut diagnostics);
     let steps = resolve::resolve(mission, robot, start, &mut diagnostics);
     Checked { diagnostics, steps }
-}
-
-/// Blocks must rest on or above the table.
-fn scene(mission: &Mission, diagnostics: &mut Diagnostics) {
-    let Some((table, _)) = mission.scene.table else {
-        return;
-    };
-    for b in &mission.scene.blocks {
-        let sunk = table - b.pose.translation.vector.z;
-        if sunk > 0.5 {
-            diagnostics.push(
-                crate::diagnostic::Diagnostic::error(
-                    crate::diagnostic::Code::Scene,
-                    b.span,
-                    format!(
-                        "block `{}` sinks {} mm into the table",
-                        b.name,
-                        crate::lang::value::short(sunk)
-                    ),
-                )
-                .label("below the table surface")
-                .help(format!(
-                    "a block's pose is its bottom face: give z = {} to set it on the table",
-                    crate::lang::value::short(table)
-                )),
-            );
-        }
-    }
 }

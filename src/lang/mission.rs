@@ -222,6 +222,11 @@ pub struct Expect {
     pub span: Span,
 }
 
+/// How far from the base a scene may reach, mm (1 km): every coordinate and size of the table,
+/// obstacles and blocks lies within it. A desktop arm's world is far smaller, and geometry
+/// beyond it loses the precision the collision check needs.
+pub const SCENE_EXTENT_MM: f64 = 1e6;
+
 /// Default tolerances of `expect`: 3 mm and 3 deg.
 pub const DEFAULT_EXPECT_TOLERANCE_MM: f64 = 3.0;
 /// See [`DEFAULT_EXPECT_TOLERANCE_MM`].

@@ -15,10 +15,11 @@
 //! cost almost nothing.
 
 use nalgebra::{Isometry3, Point3, Vector3};
-use parry3d_f64::math::{Pose as PPose, Rotation, Vector};
+use parry3d_f64::math::Pose as PPose;
 use parry3d_f64::query;
 use parry3d_f64::shape::{Capsule, Cuboid, Segment, Shape};
 
+use crate::geometry::{signed_distance, to_parry, to_vector};
 use crate::lang::mission::Scene;
 use crate::robot::{DOF, Joints, Robot};
 use crate::world::BlockState;
@@ -200,19 +201,6 @@ impl Rule {
             Rule::Rests(depth) => depth,
         }
     }
-}
-
-fn to_parry(p: &Isometry3<f64>) -> PPose {
-    let t = p.translation.vector;
-    let q = p.rotation.coords;
-    PPose::from_parts(
-        Vector::new(t.x, t.y, t.z),
-        Rotation::from_xyzw(q.x, q.y, q.z, q.w),
-    )
-}
-
-fn to_vector(v: &Vector3<f64>) -> Vector {
-    Vector::new(v.x, v.y, v.z)
 }
 
 impl Placed {
@@ -545,7 +533,7 @@ impl World {
                 .get(k)
                 .map_or_else(|| "block".to_string(), |b| format!("block `{}`", b.name)),
             Thing::Table => "table".to_string(),
-            Thing::Obstacle(k) => format!("`{}`", self.obstacles[k].name),
+            Thing::Obstacle(k) => format!("obstacle `{}`", self.obstacles[k].name),
         }
     }
 }
@@ -562,16 +550,6 @@ enum Other {
 }
 
 /// Distance between two shapes, negative (the penetration depth) when they overlap.
-fn signed_distance(p1: &PPose, s1: &dyn Shape, p2: &PPose, s2: &dyn Shape) -> f64 {
-    match query::distance(p1, s1, p2, s2) {
-        Ok(d) if d.distance > 0.0 => d.distance,
-        _ => match query::contact(p1, s1, p2, s2, 0.0) {
-            Ok(Some(c)) => c.dist.min(0.0),
-            _ => 0.0,
-        },
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -656,7 +634,7 @@ mod tests {
             probe
                 .hits
                 .iter()
-                .any(|h| h.between == ("suction cup".into(), "`cube`".into())),
+                .any(|h| h.between == ("suction cup".into(), "obstacle `cube`".into())),
             "{probe:?}"
         );
         assert!(probe.nearest.as_ref().is_some_and(|n| n.distance < 0.0));

@@ -2,7 +2,7 @@
 
 use nalgebra::{Translation3, Vector3};
 
-use crate::lang::mission::Block;
+use crate::lang::mission::{Block, SCENE_EXTENT_MM};
 use crate::lang::source::Span;
 
 use super::scope::Item;
@@ -11,7 +11,7 @@ use crate::diagnostic::{Code, Diagnostic};
 use crate::geometry::{Pose, pose_from_xyz_euler, rotation_from_euler_xyz};
 use crate::lang::ast::{Call, Expr};
 use crate::lang::units::Dim;
-use crate::lang::value::Value;
+use crate::lang::value::{Value, short};
 use crate::robot::Joints;
 
 /// The built-in functions with their signatures, for help lines.
@@ -208,7 +208,26 @@ impl Elaborator<'_> {
         for (k, e) in items.iter().enumerate() {
             let v = self.eval(e, ctx)?;
             out[k] = self.bare(&v, e.span, Dim::LENGTH, ctx)?;
+            self.within_scene(out[k], e.span, ctx)?;
         }
         Ok(out)
+    }
+
+    /// A scene length within [`SCENE_EXTENT_MM`].
+    pub(super) fn within_scene(&mut self, mm: f64, span: Span, ctx: &Ctx) -> Result<(), Reported> {
+        if mm.abs() <= SCENE_EXTENT_MM {
+            return Ok(());
+        }
+        let d = Diagnostic::error(
+            Code::Range,
+            span,
+            format!("{} mm is beyond the scene's reach", short(mm)),
+        )
+        .label(format!(
+            "scene coordinates and sizes stay within {} mm",
+            short(SCENE_EXTENT_MM)
+        ))
+        .help("scene lengths are in mm: give the table, obstacles and blocks where the arm works");
+        Err(self.report_in(ctx, d))
     }
 }

@@ -20,6 +20,9 @@ impl Elaborator<'_> {
         let Ok(height) = self.bare(&v, z.span, Dim::LENGTH, ctx) else {
             return;
         };
+        if self.within_scene(height, z.span, ctx).is_err() {
+            return;
+        }
         if let Some((_, first)) = self.mission.scene.table {
             let d = Diagnostic::error(Code::Scene, span, "the table is declared twice")
                 .label("again")
@@ -99,6 +102,14 @@ impl Elaborator<'_> {
                 return;
             }
         };
+        if pose
+            .translation
+            .vector
+            .iter()
+            .any(|&c| self.within_scene(c, at.span, ctx).is_err())
+        {
+            return;
+        }
         let Ok(s) = self.triple_lengths(&size.items, ctx) else {
             return;
         };

@@ -1,0 +1,175 @@
+//! The scene as declared: every block stands on something, inside nothing.
+//!
+//! A block sunk into the table, into another block or into an obstacle is an error (the
+//! dense check would otherwise measure the arm against a world that cannot be); a block with
+//! nothing under it is a warning, since it is almost always a top face given where the
+//! bottom face belongs. Contact up to [`SET_DOWN_TOLERANCE`] is resting, as when a block is
+//! set down.
+
+use crate::diagnostic::{Code, Diagnostic, Diagnostics};
+use crate::geometry::Solid;
+use crate::lang::mission::Scene;
+use crate::lang::value::short;
+use crate::world::SET_DOWN_TOLERANCE;
+
+/// The scene's boxes, once.
+struct Solids<'s> {
+    scene: &'s Scene,
+    blocks: Vec<Solid>,
+    obstacles: Vec<Solid>,
+}
+
+/// Checks the blocks of `scene` against the table, the obstacles and each other.
+pub(super) fn check(scene: &Scene, diagnostics: &mut Diagnostics) {
+    let solids = Solids {
+        scene,
+        blocks: (scene.blocks.iter())
+            .map(|b| Solid::block(&b.pose, &b.size))
+            .collect(),
+        obstacles: (scene.obstacles.iter())
+            .map(|o| Solid::aligned(&o.centre, &o.size))
+            .collect(),
+    };
+    for i in 0..scene.blocks.len() {
+        let found = solids.sunk(i).or_else(|| {
+            let inside = solids.overlaps(i);
+            if inside.is_empty() {
+                solids.floating(i).map(|d| vec![d])
+            } else {
+                Some(inside)
+            }
+        });
+        for d in found.into_iter().flatten() {
+            diagnostics.push(d);
+        }
+    }
+}
+
+impl Solids<'_> {
+    /// Block `i` sunk into the table.
+    fn sunk(&self, i: usize) -> Option<Vec<Diagnostic>> {
+        let block = &self.scene.blocks[i];
+        let bottom = block.pose.translation.vector.z;
+        let (table, _) = self.scene.table?;
+        if table - bottom <= SET_DOWN_TOLERANCE {
+            return None;
+        }
+        let d = Diagnostic::error(
+            Code::Scene,
+            block.span,
+            format!(
+                "block `{}` sinks {} mm into the table",
+                block.name,
+                short(table - bottom)
+            ),
+        )
+        .label("below the table surface")
+        .help(format!(
+            "a block's pose is its bottom face: give z = {} to set it on the table",
+            short(table)
+        ));
+        Some(vec![d])
+    }
+
+    /// Block `i` inside a block declared before it, or inside an obstacle.
+    fn overlaps(&self, i: usize) -> Vec<Diagnostic> {
+        let (block, solid) = (&self.scene.blocks[i], &self.blocks[i]);
+        let mut found = Vec::new();
+        for (other, other_solid) in self.scene.blocks.iter().zip(&self.blocks).take(i) {
+            let depth = -solid.distance_to(other_solid);
+            if depth > SET_DOWN_TOLERANCE {
+                found.push(
+                    Diagnostic::error(
+                        Code::Scene,
+                        block.span,
+                        format!(
+                            "blocks `{}` and `{}` overlap by {} mm",
+                            block.name,
+                            other.name,
+                            short(depth)
+                        ),
+                    )
+                    .label(format!("inside `{}`", other.name))
+                    .with_secondary(other.span, format!("`{}` is here", other.name))
+                    .help(format!(
+                        "move one of them apart, or stack `{}` on `{}` with z = {}",
+                        block.name,
+                        other.name,
+                        short(other_solid.top())
+                    )),
+                );
+            }
+        }
+        for (obstacle, obstacle_solid) in self.scene.obstacles.iter().zip(&self.obstacles) {
+            let depth = -solid.distance_to(obstacle_solid);
+            if depth > SET_DOWN_TOLERANCE {
+                found.push(
+                    Diagnostic::error(
+                        Code::Scene,
+                        block.span,
+                        format!(
+                            "block `{}` is {} mm inside obstacle `{}`",
+                            block.name,
+                            short(depth),
+                            obstacle.name
+                        ),
+                    )
+                    .label(format!("inside `{}`", obstacle.name))
+                    .with_secondary(obstacle.span, format!("`{}` is here", obstacle.name))
+                    .help(format!(
+                        "move the block clear of `{}`, or set it on top with z = {}",
+                        obstacle.name,
+                        short(obstacle_solid.top())
+                    )),
+                );
+            }
+        }
+        found
+    }
+
+    /// Block `i` with nothing under it: the table, or the highest block or obstacle under its
+    /// footprint, is more than the tolerance below it.
+    fn floating(&self, i: usize) -> Option<Diagnostic> {
+        let (block, solid) = (&self.scene.blocks[i], &self.blocks[i]);
+        let bottom = block.pose.translation.vector.z;
+        let other_blocks = (self.scene.blocks.iter().zip(&self.blocks).enumerate())
+            .filter(|(k, _)| *k != i)
+            .map(|(_, (b, s))| (b.name.as_str(), s));
+        let obstacles =
+            (self.scene.obstacles.iter().zip(&self.obstacles)).map(|(o, s)| (o.name.as_str(), s));
+        let (top, name) = other_blocks
+            .chain(obstacles)
+            .filter(|(_, s)| s.top() <= bottom + SET_DOWN_TOLERANCE && below(solid, s))
+            .map(|(name, s)| (s.top(), format!("`{name}`")))
+            .chain(self.scene.table.map(|(t, _)| (t, "the table".to_string())))
+            .max_by(|a, b| a.0.total_cmp(&b.0))?;
+        let gap = bottom - top;
+        (gap > SET_DOWN_TOLERANCE).then(|| {
+            Diagnostic::warning(
+                Code::Scene,
+                block.span,
+                format!(
+                    "block `{}` floats {} mm above {name}",
+                    block.name,
+                    short(gap)
+                ),
+            )
+            .label("nothing holds it up")
+            .help(format!(
+                "a block's pose is its bottom face: give z = {} to rest it on {name}",
+                short(top)
+            ))
+        })
+    }
+}
+
+/// Whether `lower`, lying below `block`, is under its footprint: dropped onto it, `block`
+/// touches it.
+fn below(block: &Solid, lower: &Solid) -> bool {
+    let drop = block.centre.translation.vector.z - block.half.z - lower.top();
+    let dropped = Solid {
+        centre: nalgebra::Translation3::new(0.0, 0.0, -drop) * block.centre,
+        half: block.half,
+    };
+    dropped.distance_to(lower) <= 1e-6
+}
