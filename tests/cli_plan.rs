@@ -195,6 +195,22 @@ fn bad_input_and_failed_plans_have_the_documented_exit_codes() {
     assert_eq!(v["ok"], false);
     assert!(v["duration_s"].is_null());
     assert_eq!(v["diagnostics"][0]["code"], "arm::unit");
+    // With no trajectory there is nothing to write, and it says so rather than leave an older
+    // file to pass for this run's.
+    let stale = temp("stale.csv");
+    std::fs::write(&stale, "from an earlier run").expect("a file");
+    let out = arm(&[
+        "plan",
+        "tests/bad/unit_wait_bare_number.arm",
+        "--csv",
+        stale.to_str().expect("utf-8"),
+    ]);
+    assert_eq!(code(&out), 1);
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("stale.csv not written"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     // Planned, but the dense check finds a collision: exit 1, and the outputs are still written
     // so that one can see what goes wrong.
     let csv = temp("pond.csv");

@@ -98,6 +98,14 @@ pub(crate) fn run(args: &PlanArgs) -> Result<(), Failure> {
             let written = super::plot::write_svg(path, trajectory, &result, &robot);
             written.map_err(|e| output_error(path, &e))?;
         }
+    } else {
+        // Say so: a file left from an earlier run must not pass for this one's.
+        for path in args.csv.iter().chain(&args.plot) {
+            eprintln!(
+                "note: {} not written: the script has errors before a trajectory exists",
+                path.display()
+            );
+        }
     }
     if args.json {
         print_json(&json_report(&result))?;
