@@ -31,15 +31,17 @@ pub(super) fn check(scene: &Scene, diagnostics: &mut Diagnostics) {
             .collect(),
     };
     for i in 0..scene.blocks.len() {
-        let found = solids.sunk(i).or_else(|| {
-            let inside = solids.overlaps(i);
-            if inside.is_empty() {
-                solids.floating(i).map(|d| vec![d])
-            } else {
-                Some(inside)
+        if let Some(d) = solids.sunk(i) {
+            diagnostics.push(d);
+            continue;
+        }
+        let inside = solids.overlaps(i);
+        if inside.is_empty() {
+            if let Some(d) = solids.floating(i) {
+                diagnostics.push(d);
             }
-        });
-        for d in found.into_iter().flatten() {
+        }
+        for d in inside {
             diagnostics.push(d);
         }
     }
@@ -47,7 +49,7 @@ pub(super) fn check(scene: &Scene, diagnostics: &mut Diagnostics) {
 
 impl Solids<'_> {
     /// Block `i` sunk into the table.
-    fn sunk(&self, i: usize) -> Option<Vec<Diagnostic>> {
+    fn sunk(&self, i: usize) -> Option<Diagnostic> {
         let block = &self.scene.blocks[i];
         let bottom = block.pose.translation.vector.z;
         let (table, _) = self.scene.table?;
@@ -68,7 +70,7 @@ impl Solids<'_> {
             "a block's pose is its bottom face: give z = {} to set it on the table",
             short(table)
         ));
-        Some(vec![d])
+        Some(d)
     }
 
     /// Block `i` inside a block declared before it, or inside an obstacle.

@@ -19,7 +19,7 @@ use parry3d_f64::math::Pose as PPose;
 use parry3d_f64::query;
 use parry3d_f64::shape::{Capsule, Cuboid, Segment, Shape};
 
-use crate::geometry::{signed_distance, to_parry, to_vector};
+use crate::geometry::{Solid, signed_distance, to_parry, to_vector};
 use crate::lang::mission::Scene;
 use crate::robot::{DOF, Joints, Robot};
 use crate::world::BlockState;
@@ -213,8 +213,10 @@ impl Placed {
     }
 
     fn block(thing: Thing, block: &BlockState) -> Placed {
-        let half = block.size / 2.0;
-        let centre_pose = block.pose * Isometry3::translation(0.0, 0.0, half.z);
+        let Solid {
+            centre: centre_pose,
+            half,
+        } = Solid::block(&block.pose, &block.size);
         let corners: [Vector3<f64>; 8] = std::array::from_fn(|i| {
             let sign = |bit: usize| if i & bit == 0 { -1.0 } else { 1.0 };
             let corner = Point3::new(sign(1) * half.x, sign(2) * half.y, sign(4) * half.z);
