@@ -227,6 +227,40 @@ fn no_script_exceeds_a_joint_limit_at_any_millisecond() {
     assert!(at_the_limit >= 5, "{at_the_limit}");
 }
 
+/// A line its linear caps bind runs at the speed it was given, not a safety share below it,
+/// and the whole line takes the single jerk-limited S-curve's time at those caps.
+#[test]
+fn a_line_held_to_its_linear_caps_runs_at_exactly_its_speed() {
+    let (_, trajectory) =
+        planned("moveJ p(300, 0, 150, 180, 0, 0)\nmoveL p(300, 0, 70, 180, 0, 0) speed 30mm/s\n");
+    let robot = Robot::zju1();
+    let seg = trajectory
+        .segments
+        .iter()
+        .find(|s| s.kind == SegmentKind::MoveL)
+        .expect("the line");
+    let dt = 1e-3;
+    let top = (0..(seg.duration / dt) as usize)
+        .map(|k| {
+            let t = k as f64 * dt;
+            let a = robot.fk(&seg.sample(t).q).translation.vector;
+            let b = robot.fk(&seg.sample(t + dt).q).translation.vector;
+            (b - a).norm() / dt
+        })
+        .fold(0.0, f64::max);
+    assert!((top - 30.0).abs() < 1e-6, "top speed {top} mm/s");
+    // 80 mm at 30 mm/s, 500 mm/s^2, path jerk 2500 mm/s^3 (the joint jerk per joint
+    // acceleration, 5/s, times the path acceleration): 30 mm/s is reached in 2 sqrt(30/2500) s
+    // without meeting the acceleration cap, covering 30 sqrt(30/2500) mm each way.
+    let ramp = (30.0f64 / 2500.0).sqrt();
+    let optimum = (80.0 - 2.0 * 30.0 * ramp) / 30.0 + 4.0 * ramp;
+    assert!(
+        (seg.duration - optimum).abs() < 1e-6 * optimum,
+        "{} s against {optimum} s",
+        seg.duration
+    );
+}
+
 #[test]
 fn every_line_sample_is_on_the_line() {
     let mut samples = 0;

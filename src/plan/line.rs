@@ -512,22 +512,24 @@ fn zone_caps(path: &LinePath, limits: &LineLimits, bounds: &[(usize, usize)]) ->
         .iter()
         .map(|&(a, b)| {
             let points = &path.grid[a.saturating_sub(1)..=(b + 1).min(last)];
-            let mut speed = if length > 0.0 {
+            let linear = if length > 0.0 {
                 limits.speed / length
             } else {
                 f64::INFINITY
             };
+            let mut joints = f64::INFINITY;
             for p in points {
                 for (i, l) in limits.joints.iter().enumerate() {
                     if p.dq[i].abs() > 0.0 {
-                        speed = speed.min(l.v / p.dq[i].abs());
+                        joints = joints.min(l.v / p.dq[i].abs());
                     }
                     if p.ddq[i].abs() > 0.0 {
-                        speed = speed.min((0.5 * l.a / p.ddq[i].abs()).sqrt());
+                        joints = joints.min((0.5 * l.a / p.ddq[i].abs()).sqrt());
                     }
                 }
             }
-            speed *= ZONE_SAFETY;
+            // The safety is for what varies between grid points; the linear cap does not.
+            let speed = linear.min(joints * ZONE_SAFETY);
             let mut accel = if length > 0.0 {
                 limits.accel / length
             } else {
