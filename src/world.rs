@@ -3,7 +3,7 @@
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
-use crate::geometry::Pose;
+use crate::geometry::{Pose, Solid};
 use crate::lang::mission::{Scene, top_of};
 use crate::robot::SuctionCup;
 
@@ -67,11 +67,11 @@ pub struct World {
     pub blocks: Vec<BlockState>,
     /// The block in the cup, if any.
     pub held: Option<Held>,
-    /// Height blocks fall to when nothing else is under them, mm.
+    /// Height blocks fall to when nothing else is under them: the table, or without one the
+    /// plane the arm stands on (z = 0), mm.
     pub floor: f64,
-    /// The obstacles' footprints and tops, which a block can be set down on: `(min x, max x,
-    /// min y, max y, top z)`.
-    pub ledges: Vec<[f64; 5]>,
+    /// The obstacles, which a block can be set down on.
+    pub ledges: Vec<Solid>,
 }
 
 impl World {
@@ -89,13 +89,8 @@ impl World {
                 .collect(),
             held: None,
             floor: scene.table.map_or(0.0, |(z, _)| z),
-            ledges: scene
-                .obstacles
-                .iter()
-                .map(|o| {
-                    let (c, h) = (o.centre, o.size / 2.0);
-                    [c.x - h.x, c.x + h.x, c.y - h.y, c.y + h.y, c.z + h.z]
-                })
+            ledges: (scene.obstacles.iter())
+                .map(|o| Solid::aligned(&o.centre, &o.size))
                 .collect(),
         }
     }
@@ -151,9 +146,10 @@ impl World {
     }
 
     /// Switches the suction off: the held block is let go, turns flat about its yaw and falls
-    /// onto what is under its centre (another block, an obstacle, or the floor); a support it
-    /// was let go pressed into by at most [`SET_DOWN_TOLERANCE`] holds it. Returns the block
-    /// and how far it fell (mm).
+    /// onto the highest thing under its footprint (another block, an obstacle, or the floor);
+    /// a support it was let go pressed into by at most [`SET_DOWN_TOLERANCE`] holds it. A block
+    /// let go below everything (below z = 0 with no table) stays where it is: it never rises.
+    /// Returns the block and how far it fell (mm).
     pub fn suction_off(&mut self, tool: &Pose) -> Option<(usize, f64)> {
         let held = self.held.take()?;
         let i = held.block;
@@ -161,35 +157,71 @@ impl World {
         let x_axis = released.rotation * Vector3::x();
         let yaw = x_axis.y.atan2(x_axis.x);
         let centre = released.translation.vector;
+        let flat = Isometry3::from_parts(
+            Translation3::from(centre),
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw),
+        );
+        let solid = Solid::block(&flat, &self.blocks[i].size);
         let reach = centre.z + SET_DOWN_TOLERANCE + 1e-9;
-        let ledges = self
-            .ledges
-            .iter()
-            .filter(|l| (l[0]..=l[1]).contains(&centre.x) && (l[2]..=l[3]).contains(&centre.y))
-            .map(|l| l[4]);
-        let support = self
-            .blocks
-            .iter()
-            .enumerate()
+        let support = (self.blocks.iter().enumerate())
             .filter(|(k, _)| *k != i)
-            .filter(|(_, b)| b.covers(centre.x, centre.y))
-            .map(|(_, b)| b.pose.translation.vector.z + b.size.z)
-            .chain(ledges)
+            .map(|(_, b)| b.solid())
+            .chain(self.ledges.iter().copied())
+            .filter(|s| solid.over(s))
+            .map(|s| s.top())
+            .chain(std::iter::once(self.floor))
             .filter(|top| *top <= reach)
-            .fold(self.floor, f64::max);
+            .fold(f64::NEG_INFINITY, f64::max);
+        let support = if support.is_finite() {
+            support
+        } else {
+            centre.z
+        };
         let fall = (centre.z - support).max(0.0);
         self.blocks[i].pose = Isometry3::from_parts(
             Translation3::new(centre.x, centre.y, support),
-            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw),
+            flat.rotation,
         );
         Some((i, fall))
+    }
+
+    /// Whether block `i`, standing above the floor, has its centre over none of what it rests
+    /// on: a real block would tip off.
+    pub fn tips(&self, i: usize) -> bool {
+        let Some(block) = self.blocks.get(i) else {
+            return false;
+        };
+        let bottom = block.pose.translation.vector;
+        if (bottom.z - self.floor).abs() <= SET_DOWN_TOLERANCE {
+            return false;
+        }
+        let solid = block.solid();
+        let supports: Vec<Solid> = (self.blocks.iter().enumerate())
+            .filter(|(k, _)| *k != i)
+            .map(|(_, b)| b.solid())
+            .chain(self.ledges.iter().copied())
+            .filter(|s| (s.top() - bottom.z).abs() <= SET_DOWN_TOLERANCE && solid.over(s))
+            .collect();
+        !supports.is_empty() && !supports.iter().any(|s| s.covers(bottom.x, bottom.y))
+    }
+
+    /// A block resting on block `i`, which would ride along or fall if `i` were taken.
+    pub fn resting_on(&self, i: usize) -> Option<usize> {
+        let below = self.blocks.get(i)?.solid();
+        (self.blocks.iter().enumerate()).find_map(|(k, b)| {
+            let bottom = b.pose.translation.vector.z;
+            let on = k != i
+                && (bottom - below.top()).abs() <= SET_DOWN_TOLERANCE
+                && b.solid().over(&below);
+            on.then_some(k)
+        })
     }
 }
 
 impl BlockState {
-    /// Whether the point `(x, y)` lies over the block's top face.
-    fn covers(&self, x: f64, y: f64) -> bool {
-        crate::geometry::Solid::block(&self.pose, &self.size).covers(x, y)
+    /// The block as a box.
+    fn solid(&self) -> Solid {
+        Solid::block(&self.pose, &self.size)
     }
 }
 
@@ -264,6 +296,32 @@ mod tests {
         w.carry(&sunk);
         let _ = w.suction_off(&sunk);
         assert!(w.blocks[0].pose.translation.vector.z < 1e-9);
+    }
+
+    #[test]
+    fn a_block_lands_on_what_its_footprint_overlaps_and_never_rises() {
+        let mut w = World::new(&scene());
+        let over_a = w.blocks[0].top();
+        assert_eq!(w.suction_on(&over_a, &cup()), Capture::Took(0));
+        // Let go 20 mm off `b`'s centre and 10 mm above it: its centre is over the table, but
+        // its footprint is over `b`, so it lands on `b`, with its centre past `b`'s edge.
+        let beside_b = Translation3::new(-80.0, 0.0, 40.0) * over_a;
+        w.carry(&beside_b);
+        let (_, fall) = w.suction_off(&beside_b).expect("a block was held");
+        assert!((fall - 10.0).abs() < 1e-9, "{fall}");
+        assert!((w.blocks[0].pose.translation.vector.z - 30.0).abs() < 1e-9);
+        assert!(w.tips(0) && !w.tips(1));
+        assert_eq!(w.resting_on(1), Some(0));
+        // With no table, a block let go below z = 0 stays there.
+        let mut no_table = scene();
+        no_table.table = None;
+        no_table.blocks[0].pose = pose_from_xyz_euler([300.0, 0.0, -40.0], [0.0, 0.0, 0.3]);
+        let mut w = World::new(&no_table);
+        let on_a = w.blocks[0].top();
+        assert_eq!(w.suction_on(&on_a, &cup()), Capture::Took(0));
+        assert_eq!(w.suction_off(&on_a).map(|(_, fall)| fall), Some(0.0));
+        assert!((w.blocks[0].pose.translation.vector.z + 40.0).abs() < 1e-9);
+        assert_eq!(w.resting_on(0), None);
     }
 
     #[test]

@@ -58,7 +58,7 @@ impl Checked {
 /// Checks `mission` for `robot`, starting from the joint state `start`.
 pub fn check(mission: &Mission, robot: &Robot, start: &Joints) -> Checked {
     let mut diagnostics = Diagnostics::new();
-    scene::check(&mission.scene, &mut diagnostics);
+    scene::check(&mission.scene, robot, &mut diagnostics);
     fly::check(mission, &mut diagnostics);
     let steps = resolve::resolve(mission, robot, start, &mut diagnostics);
     Checked { diagnostics, steps }

@@ -49,20 +49,35 @@ pub(super) fn resolve(
             InstructionKind::Suction(on) => {
                 let tool = robot.flange(&q);
                 if *on {
-                    if let Capture::Nothing(miss) = world.suction_on(&tool, robot.suction()) {
-                        let mut d = nothing_to_take(robot, &world, miss.as_ref(), instruction);
-                        if *tooled.tool() != nalgebra::Isometry3::identity() {
-                            if let Some(help) = d.help.as_mut() {
-                                help.push_str(
-                                    " (a `tool` setting is in effect: targets place the tool \
-                                     point, and the cup sits behind it)",
-                                );
+                    let found = match world.suction_on(&tool, robot.suction()) {
+                        Capture::Took(block) => riding(&world, block, instruction),
+                        Capture::Nothing(miss) => {
+                            let mut d = nothing_to_take(robot, &world, miss.as_ref(), instruction);
+                            if *tooled.tool() != nalgebra::Isometry3::identity() {
+                                if let Some(help) = d.help.as_mut() {
+                                    help.push_str(
+                                        " (a `tool` setting is in effect: targets place the \
+                                         tool point, and the cup sits behind it)",
+                                    );
+                                }
                             }
+                            Some(d)
                         }
-                        diagnostics.push(d);
-                    }
+                    };
+                    diagnostics.extend_from(found);
                 } else if let Some((block, fall)) = world.suction_off(&tool) {
-                    if fall > DROP_WARNING_MM {
+                    if world.tips(block) {
+                        let name = &world.blocks[block].name;
+                        let d = Diagnostic::warning(
+                            Code::Suction,
+                            instruction.span,
+                            format!("`{name}` is set down with its centre over nothing that holds it"),
+                        )
+                        .label("it would tip off here")
+                        .help("set the block down with its centre over the block or obstacle it rests on")
+                        .called_from(&instruction.calls);
+                        diagnostics.push(d);
+                    } else if fall > DROP_WARNING_MM {
                         let name = &world.blocks[block].name;
                         let d = Diagnostic::warning(
                             Code::Suction,
@@ -86,6 +101,22 @@ pub(super) fn resolve(
         steps.push(step);
     }
     steps
+}
+
+/// Taking `block` with another block resting on it: an error, since that block would ride
+/// along unchecked or fall.
+fn riding(world: &World, block: usize, instruction: &Instruction) -> Option<Diagnostic> {
+    let on = world.resting_on(block)?;
+    let (taken, top) = (&world.blocks[block].name, &world.blocks[on].name);
+    let d = Diagnostic::error(
+        Code::Suction,
+        instruction.span,
+        format!("`{top}` rests on `{taken}`: taking `{taken}` would carry it along or drop it"),
+    )
+    .label(format!("takes `{taken}`"))
+    .help(format!("take `{top}` off first"))
+    .called_from(&instruction.calls);
+    Some(d)
 }
 
 fn nothing_to_take(

@@ -1,4 +1,5 @@
-//! The scene as declared: every block stands on something, inside nothing.
+//! The scene as declared: every block stands on something, inside nothing, and nothing stands
+//! where the arm's base is.
 //!
 //! A block sunk into the table, into another block or into an obstacle is an error (the
 //! dense check would otherwise measure the arm against a world that cannot be); a block with
@@ -9,20 +10,26 @@
 use crate::diagnostic::{Code, Diagnostic, Diagnostics};
 use crate::geometry::Solid;
 use crate::lang::mission::Scene;
+use crate::lang::source::Span;
 use crate::lang::value::short;
+use crate::robot::Robot;
 use crate::world::SET_DOWN_TOLERANCE;
+use nalgebra::Vector3;
 
 /// The scene's boxes, once.
 struct Solids<'s> {
     scene: &'s Scene,
+    robot: &'s Robot,
     blocks: Vec<Solid>,
     obstacles: Vec<Solid>,
 }
 
-/// Checks the blocks of `scene` against the table, the obstacles and each other.
-pub(super) fn check(scene: &Scene, diagnostics: &mut Diagnostics) {
+/// Checks the blocks of `scene` against the table, the obstacles and each other, and both
+/// against the parts of `robot` fixed to its base.
+pub(super) fn check(scene: &Scene, robot: &Robot, diagnostics: &mut Diagnostics) {
     let solids = Solids {
         scene,
+        robot,
         blocks: (scene.blocks.iter())
             .map(|b| Solid::block(&b.pose, &b.size))
             .collect(),
@@ -30,6 +37,16 @@ pub(super) fn check(scene: &Scene, diagnostics: &mut Diagnostics) {
             .map(|o| Solid::aligned(&o.centre, &o.size))
             .collect(),
     };
+    for (name, span, solid) in (scene.blocks.iter())
+        .map(|b| (format!("block `{}`", b.name), b.span))
+        .chain((scene.obstacles.iter()).map(|o| (format!("obstacle `{}`", o.name), o.span)))
+        .zip(solids.blocks.iter().chain(&solids.obstacles))
+        .map(|((name, span), solid)| (name, span, solid))
+    {
+        if let Some(d) = solids.on_the_base(&name, span, solid) {
+            diagnostics.push(d);
+        }
+    }
     for i in 0..scene.blocks.len() {
         if let Some(d) = solids.sunk(i) {
             diagnostics.push(d);
@@ -48,6 +65,36 @@ pub(super) fn check(scene: &Scene, diagnostics: &mut Diagnostics) {
 }
 
 impl Solids<'_> {
+    /// A box where a part fixed to the arm's base (its column) stands.
+    fn on_the_base(&self, name: &str, span: Span, solid: &Solid) -> Option<Diagnostic> {
+        let fixed = self.robot.collision().links.iter().filter(|l| l.frame == 0);
+        let (link, depth) = fixed
+            .map(|l| {
+                let (a, b) = (Vector3::from(l.a), Vector3::from(l.b));
+                (l, -solid.distance_to_capsule(&a, &b, l.radius))
+            })
+            .max_by(|x, y| x.1.total_cmp(&y.1))?;
+        let top = link.a[2].max(link.b[2]) + link.radius;
+        (depth > 0.0).then(|| {
+            Diagnostic::error(
+                Code::Scene,
+                span,
+                format!(
+                    "{name} is {} mm inside the arm's {}",
+                    short(depth),
+                    link.name
+                ),
+            )
+            .label(format!("where the arm's {} stands", link.name))
+            .help(format!(
+                "the {} fills {} mm around the base's axis up to {} mm above it; move this clear",
+                link.name,
+                short(link.radius),
+                short(top)
+            ))
+        })
+    }
+
     /// Block `i` sunk into the table.
     fn sunk(&self, i: usize) -> Option<Diagnostic> {
         let block = &self.scene.blocks[i];
@@ -141,7 +188,7 @@ impl Solids<'_> {
             (self.scene.obstacles.iter().zip(&self.obstacles)).map(|(o, s)| (o.name.as_str(), s));
         let (top, name) = other_blocks
             .chain(obstacles)
-            .filter(|(_, s)| s.top() <= bottom + SET_DOWN_TOLERANCE && below(solid, s))
+            .filter(|(_, s)| s.top() <= bottom + SET_DOWN_TOLERANCE && solid.over(s))
             .map(|(name, s)| (s.top(), format!("`{name}`")))
             .chain(self.scene.table.map(|(t, _)| (t, "the table".to_string())))
             .max_by(|a, b| a.0.total_cmp(&b.0))?;
@@ -163,15 +210,4 @@ impl Solids<'_> {
             ))
         })
     }
-}
-
-/// Whether `lower`, lying below `block`, is under its footprint: dropped onto it, `block`
-/// touches it.
-fn below(block: &Solid, lower: &Solid) -> bool {
-    let drop = block.centre.translation.vector.z - block.half.z - lower.top();
-    let dropped = Solid {
-        centre: nalgebra::Translation3::new(0.0, 0.0, -drop) * block.centre,
-        half: block.half,
-    };
-    dropped.distance_to(lower) <= 1e-6
 }

@@ -4,7 +4,7 @@
 use nalgebra::{Isometry3, Vector3};
 use parry3d_f64::math::{Pose as PPose, Rotation, Vector};
 use parry3d_f64::query;
-use parry3d_f64::shape::{Cuboid, Shape};
+use parry3d_f64::shape::{Capsule, Cuboid, Shape};
 
 /// A pose as parry3d's.
 pub fn to_parry(p: &Isometry3<f64>) -> PPose {
@@ -68,11 +68,33 @@ impl Solid {
         )
     }
 
+    /// The distance to the capsule around the segment `a`-`b` with `radius`, negative by the
+    /// depth when they overlap, mm.
+    pub fn distance_to_capsule(&self, a: &Vector3<f64>, b: &Vector3<f64>, radius: f64) -> f64 {
+        signed_distance(
+            &to_parry(&self.centre),
+            &Cuboid::new(to_vector(&self.half)),
+            &PPose::IDENTITY,
+            &Capsule::new(to_vector(a), to_vector(b), radius),
+        )
+    }
+
     /// Whether the point `(x, y)` lies over (or under) the box's footprint.
     pub fn covers(&self, x: f64, y: f64) -> bool {
         let local =
             self.centre.inverse() * nalgebra::Point3::new(x, y, self.centre.translation.vector.z);
         local.x.abs() <= self.half.x && local.y.abs() <= self.half.y
+    }
+
+    /// Whether this box, dropped straight down onto the height of `lower`'s top face, would
+    /// land on it: their footprints overlap (touching counts).
+    pub fn over(&self, lower: &Solid) -> bool {
+        let drop = self.centre.translation.vector.z - self.half.z - lower.top();
+        let dropped = Solid {
+            centre: nalgebra::Translation3::new(0.0, 0.0, -drop) * self.centre,
+            half: self.half,
+        };
+        dropped.distance_to(lower) <= 1e-6
     }
 
     /// Height of the top face, mm (for a box resting flat).
@@ -104,5 +126,11 @@ mod tests {
         assert!(a.distance_to(&on_top).abs() < 1e-9);
         assert!((a.top() - 30.0).abs() < 1e-12);
         assert!(a.covers(14.9, -14.9) && !a.covers(15.1, 0.0));
+        // High above, a box lands on another where their footprints overlap, even off-centre.
+        let high = |x: f64| Solid::block(&Isometry3::translation(x, 0.0, 100.0), &size);
+        assert!(high(29.0).over(&a) && high(30.0).over(&a) && !high(30.1).over(&a));
+        let (p, q) = (Vector3::new(25.0, 0.0, 0.0), Vector3::new(25.0, 0.0, 50.0));
+        assert!((a.distance_to_capsule(&p, &q, 5.0) - 5.0).abs() < 1e-9);
+        assert!((a.distance_to_capsule(&p, &q, 12.0) + 2.0).abs() < 1e-9);
     }
 }

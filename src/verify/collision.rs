@@ -436,12 +436,10 @@ impl World {
         let model = self.robot.collision();
         let mut pairs: Vec<(f64, Pair, usize, Other)> = Vec::new();
         for (i, m) in moving.iter().enumerate() {
-            // Parts fixed to the base stand on the table, away from where blocks are worked.
+            // Parts fixed to the base stand on the table; an obstacle or block can still be
+            // put where they are.
             let fixed = matches!(m.thing, Thing::Link(k) if model.links[k].frame == 0);
-            if fixed {
-                continue;
-            }
-            if let Some(z) = self.table {
+            if let Some(z) = self.table.filter(|_| !fixed) {
                 pairs.push((
                     m.bounds.lo.z - z,
                     Pair(m.thing, Thing::Table),
