@@ -3,7 +3,7 @@
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
-use crate::geometry::{Pose, Solid};
+use crate::geometry::{Pose, Solid, hull_contains};
 use crate::lang::mission::{Scene, top_of};
 use crate::robot::SuctionCup;
 
@@ -70,6 +70,9 @@ pub struct World {
     /// Height blocks fall to when nothing else is under them: the table, or without one the
     /// plane the arm stands on (z = 0), mm.
     pub floor: f64,
+    /// Whether the floor is a declared table (a block cannot be below it) or only the plane
+    /// the arm stands on (a block let go below it stays where it is).
+    pub table: bool,
     /// The obstacles, which a block can be set down on.
     pub ledges: Vec<Solid>,
 }
@@ -89,6 +92,7 @@ impl World {
                 .collect(),
             held: None,
             floor: scene.table.map_or(0.0, |(z, _)| z),
+            table: scene.table.is_some(),
             ledges: (scene.obstacles.iter())
                 .map(|o| Solid::aligned(&o.centre, &o.size))
                 .collect(),
@@ -146,10 +150,11 @@ impl World {
     }
 
     /// Switches the suction off: the held block is let go, turns flat about its yaw and falls
-    /// onto the highest thing under its footprint (another block, an obstacle, or the floor);
-    /// a support it was let go pressed into by at most [`SET_DOWN_TOLERANCE`] holds it. A block
-    /// let go below everything (below z = 0 with no table) stays where it is: it never rises.
-    /// Returns the block and how far it fell (mm).
+    /// onto the highest thing under its footprint (another block, an obstacle, or the floor).
+    /// A support it was let go pressed into holds it on its top (within
+    /// [`SET_DOWN_TOLERANCE`] that is resting; deeper, the collision check reports it). A
+    /// block let go below everything (below z = 0 with no table) stays where it is. Returns
+    /// the block and how far it fell (mm).
     pub fn suction_off(&mut self, tool: &Pose) -> Option<(usize, f64)> {
         let held = self.held.take()?;
         let i = held.block;
@@ -163,14 +168,13 @@ impl World {
         );
         let solid = Solid::block(&flat, &self.blocks[i].size);
         let reach = centre.z + SET_DOWN_TOLERANCE + 1e-9;
-        let support = (self.blocks.iter().enumerate())
-            .filter(|(k, _)| *k != i)
-            .map(|(_, b)| b.solid())
-            .chain(self.ledges.iter().copied())
-            .filter(|s| solid.over(s))
+        // What is under it, or what it was pressed into from above; not what hangs over it.
+        let floor = Some(self.floor).filter(|z| self.table || *z <= reach);
+        let support = self
+            .supports(i, &solid)
+            .filter(|s| s.top() <= reach || s.bottom() < centre.z)
             .map(|s| s.top())
-            .chain(std::iter::once(self.floor))
-            .filter(|top| *top <= reach)
+            .chain(floor)
             .fold(f64::NEG_INFINITY, f64::max);
         let support = if support.is_finite() {
             support
@@ -185,8 +189,17 @@ impl World {
         Some((i, fall))
     }
 
-    /// Whether block `i`, standing above the floor, has its centre over none of what it rests
-    /// on: a real block would tip off.
+    /// The blocks (other than `i`) and obstacles whose footprints `solid` overlaps.
+    fn supports<'w>(&'w self, i: usize, solid: &'w Solid) -> impl Iterator<Item = Solid> + 'w {
+        (self.blocks.iter().enumerate())
+            .filter(move |(k, _)| *k != i)
+            .map(|(_, b)| b.solid())
+            .chain(self.ledges.iter().copied())
+            .filter(move |s| solid.over(s))
+    }
+
+    /// Whether block `i`, standing above the floor on other blocks or obstacles, has its
+    /// centre outside their footprints' convex hull: a real block would tip off.
     pub fn tips(&self, i: usize) -> bool {
         let Some(block) = self.blocks.get(i) else {
             return false;
@@ -196,13 +209,12 @@ impl World {
             return false;
         }
         let solid = block.solid();
-        let supports: Vec<Solid> = (self.blocks.iter().enumerate())
-            .filter(|(k, _)| *k != i)
-            .map(|(_, b)| b.solid())
-            .chain(self.ledges.iter().copied())
-            .filter(|s| (s.top() - bottom.z).abs() <= SET_DOWN_TOLERANCE && solid.over(s))
+        let corners: Vec<(f64, f64)> = self
+            .supports(i, &solid)
+            .filter(|s| (s.top() - bottom.z).abs() <= SET_DOWN_TOLERANCE)
+            .flat_map(|s| s.footprint())
             .collect();
-        !supports.is_empty() && !supports.iter().any(|s| s.covers(bottom.x, bottom.y))
+        !corners.is_empty() && !hull_contains(&corners, (bottom.x, bottom.y))
     }
 
     /// A block resting on block `i`, which would ride along or fall if `i` were taken.
@@ -289,13 +301,14 @@ mod tests {
         let (_, fall) = w.suction_off(&pressed).expect("a block was held");
         assert!(fall.abs() < 1e-9, "{fall}");
         assert!((w.blocks[0].pose.translation.vector.z - 30.0).abs() < 1e-9);
-        // Pressed deeper than the tolerance, it is not resting on it: the check's business.
+        // Pressed deeper than the tolerance (the collision check reports that), it still ends
+        // on top, not through it on the table, and it fell nowhere.
         let mut w = World::new(&scene());
         assert_eq!(w.suction_on(&over_a, &cup()), Capture::Took(0));
         let sunk = Translation3::new(0.0, 0.0, 30.0 - 2.0) * w.blocks[1].top();
         w.carry(&sunk);
-        let _ = w.suction_off(&sunk);
-        assert!(w.blocks[0].pose.translation.vector.z < 1e-9);
+        assert_eq!(w.suction_off(&sunk).map(|(_, fall)| fall), Some(0.0));
+        assert!((w.blocks[0].pose.translation.vector.z - 30.0).abs() < 1e-9);
     }
 
     #[test]

@@ -1,4 +1,5 @@
-//! The corpus of bad scripts (`tests/bad/*.arm`) and the good ones (`scripts/`, `examples/`).
+//! The corpus of bad scripts (`tests/bad/*.arm`) and the good ones (`scripts/`, `examples/`,
+//! and `tests/good/`, sound scripts that are easy to judge wrongly).
 //!
 //! A bad script marks each diagnostic it must produce with `# <- arm::code` on the line the
 //! diagnostic's label points at (in the script or in a file it imports). The test asks for an
@@ -137,6 +138,22 @@ fn bad_script_reports_read_well() {
         );
         insta::assert_snapshot!(text);
     });
+}
+
+/// Scenes that are easy to judge wrongly: blocks packed side by side, a lintel over a gap, a
+/// pyramid, a block set down on an obstacle. Each passes with no finding at all.
+#[test]
+fn tricky_but_sound_scripts_give_no_finding() {
+    let files = scripts_in("tests/good");
+    assert!(files.len() >= 4, "{files:?}");
+    for path in files {
+        let (_, diagnostics) = checked(&path);
+        let found: Vec<String> = diagnostics
+            .iter()
+            .map(|d| format!("{}: {}", d.code, d.message))
+            .collect();
+        assert!(found.is_empty(), "{}: {found:#?}", path.display());
+    }
 }
 
 #[test]

@@ -156,7 +156,9 @@ def lines(rng, cases, jerk):
     ratios, spans, failed = [], [], 0
     with tempfile.TemporaryDirectory() as tmp:
         samples = str(pathlib.Path(tmp) / "line.csv")
-        while len(ratios) < cases:
+        for _ in range(50 * cases):
+            if len(ratios) == cases:
+                break
             a = [rng.uniform(200, 380), rng.uniform(-200, 200), rng.uniform(80, 300)]
             b = [rng.uniform(200, 380), rng.uniform(-200, 200), rng.uniform(80, 300)]
             if math.dist(a, b) < 50:

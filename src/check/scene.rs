@@ -13,13 +13,15 @@ use crate::lang::mission::Scene;
 use crate::lang::source::Span;
 use crate::lang::value::short;
 use crate::robot::Robot;
-use crate::world::SET_DOWN_TOLERANCE;
+use crate::world::{SET_DOWN_TOLERANCE, World};
 use nalgebra::Vector3;
 
 /// The scene's boxes, once.
 struct Solids<'s> {
     scene: &'s Scene,
     robot: &'s Robot,
+    /// The scene as the world at the start of the mission.
+    world: World,
     blocks: Vec<Solid>,
     obstacles: Vec<Solid>,
 }
@@ -30,6 +32,7 @@ pub(super) fn check(scene: &Scene, robot: &Robot, diagnostics: &mut Diagnostics)
     let solids = Solids {
         scene,
         robot,
+        world: World::new(scene),
         blocks: (scene.blocks.iter())
             .map(|b| Solid::block(&b.pose, &b.size))
             .collect(),
@@ -87,7 +90,9 @@ impl Solids<'_> {
             )
             .label(format!("where the arm's {} stands", link.name))
             .help(format!(
-                "the {} fills {} mm around the base's axis up to {} mm above it; move this clear",
+                "move it {} mm or more away: the arm's {} fills {} mm around its axis, up to \
+                 {} mm above the base",
+                short(depth),
                 link.name,
                 short(link.radius),
                 short(top)
@@ -190,9 +195,28 @@ impl Solids<'_> {
             .chain(obstacles)
             .filter(|(_, s)| s.top() <= bottom + SET_DOWN_TOLERANCE && solid.over(s))
             .map(|(name, s)| (s.top(), format!("`{name}`")))
-            .chain(self.scene.table.map(|(t, _)| (t, "the table".to_string())))
+            .chain(std::iter::once(match self.scene.table {
+                Some((t, _)) => (t, "the table".to_string()),
+                // With no table the arm's own plane is the floor; a block below it is left be.
+                None => (0.0, "the floor (z = 0)".to_string()),
+            }))
+            .filter(|(top, _)| *top <= bottom + SET_DOWN_TOLERANCE)
             .max_by(|a, b| a.0.total_cmp(&b.0))?;
         let gap = bottom - top;
+        if gap <= SET_DOWN_TOLERANCE && self.world.tips(i) {
+            return Some(
+                Diagnostic::warning(
+                    Code::Scene,
+                    block.span,
+                    format!(
+                        "block `{}` stands on {name} with its centre over nothing that holds it",
+                        block.name
+                    ),
+                )
+                .label("it would tip off")
+                .help("move the block so that its centre is over what it stands on"),
+            );
+        }
         (gap > SET_DOWN_TOLERANCE).then(|| {
             Diagnostic::warning(
                 Code::Scene,

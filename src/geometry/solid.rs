@@ -32,6 +32,42 @@ pub fn signed_distance(p1: &PPose, s1: &dyn Shape, p2: &PPose, s2: &dyn Shape) -
     }
 }
 
+/// How far (mm) two footprints must overlap for one box to stand on the other.
+pub const FOOTPRINT_OVERLAP: f64 = 0.01;
+
+/// Whether the point `p` lies inside the convex hull of `points` (or on its edge): where a
+/// block's centre must be over its supports' footprints for it to stand.
+pub fn hull_contains(points: &[(f64, f64)], p: (f64, f64)) -> bool {
+    let mut pts = points.to_vec();
+    pts.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    pts.dedup();
+    // Andrew's monotone chain: the lower and the upper half, counter-clockwise.
+    let mut hull = half_hull(pts.iter());
+    hull.extend(half_hull(pts.iter().rev()));
+    match hull.len() {
+        0 => pts.first() == Some(&p),
+        n => (0..n).all(|k| cross(hull[k], hull[(k + 1) % n], p) >= -1e-9),
+    }
+}
+
+/// One half of a convex hull of sorted points, its last point left to the other half.
+fn half_hull<'p>(points: impl Iterator<Item = &'p (f64, f64)>) -> Vec<(f64, f64)> {
+    let mut half: Vec<(f64, f64)> = Vec::new();
+    for &q in points {
+        while half.len() >= 2 && cross(half[half.len() - 2], half[half.len() - 1], q) <= 0.0 {
+            half.pop();
+        }
+        half.push(q);
+    }
+    half.pop();
+    half
+}
+
+/// The z component of `(a - o) x (b - o)`: positive when `o`, `a`, `b` turn left.
+fn cross(o: (f64, f64), a: (f64, f64), b: (f64, f64)) -> f64 {
+    (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0)
+}
+
 /// A box placed in the world.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Solid {
@@ -86,15 +122,31 @@ impl Solid {
         local.x.abs() <= self.half.x && local.y.abs() <= self.half.y
     }
 
-    /// Whether this box, dropped straight down onto the height of `lower`'s top face, would
-    /// land on it: their footprints overlap (touching counts).
+    /// Whether this box, dropped straight down onto `lower`, would land on it: their
+    /// footprints overlap by more than [`FOOTPRINT_OVERLAP`] (boxes side by side, touching, do
+    /// not).
     pub fn over(&self, lower: &Solid) -> bool {
-        let drop = self.centre.translation.vector.z - self.half.z - lower.top();
+        // Dropped a little into it: only an overlap with area makes a penetration.
+        let drop = self.bottom() - lower.top() + FOOTPRINT_OVERLAP;
         let dropped = Solid {
             centre: nalgebra::Translation3::new(0.0, 0.0, -drop) * self.centre,
             half: self.half,
         };
-        dropped.distance_to(lower) <= 1e-6
+        dropped.distance_to(lower) < -FOOTPRINT_OVERLAP / 2.0
+    }
+
+    /// The corners of the footprint, `(x, y)`, for a box resting flat.
+    pub fn footprint(&self) -> [(f64, f64); 4] {
+        let (h, t) = (self.half, &self.centre);
+        [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)].map(|(sx, sy)| {
+            let p = t * nalgebra::Point3::new(sx * h.x, sy * h.y, 0.0);
+            (p.x, p.y)
+        })
+    }
+
+    /// Height of the bottom face, mm (for a box resting flat).
+    pub fn bottom(&self) -> f64 {
+        self.centre.translation.vector.z - self.half.z
     }
 
     /// Height of the top face, mm (for a box resting flat).
@@ -128,9 +180,25 @@ mod tests {
         assert!(a.covers(14.9, -14.9) && !a.covers(15.1, 0.0));
         // High above, a box lands on another where their footprints overlap, even off-centre.
         let high = |x: f64| Solid::block(&Isometry3::translation(x, 0.0, 100.0), &size);
-        assert!(high(29.0).over(&a) && high(30.0).over(&a) && !high(30.1).over(&a));
+        assert!(high(29.0).over(&a) && !high(30.0).over(&a) && !high(30.1).over(&a));
         let (p, q) = (Vector3::new(25.0, 0.0, 0.0), Vector3::new(25.0, 0.0, 50.0));
         assert!((a.distance_to_capsule(&p, &q, 5.0) - 5.0).abs() < 1e-9);
         assert!((a.distance_to_capsule(&p, &q, 12.0) + 2.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn the_hull_of_footprints_holds_a_bridge_and_not_an_overhang() {
+        let size = Vector3::new(30.0, 30.0, 30.0);
+        let pillar = |y: f64| Solid::block(&Isometry3::translation(0.0, y, 0.0), &size);
+        let corners: Vec<(f64, f64)> = [pillar(-30.0), pillar(30.0)]
+            .iter()
+            .flat_map(Solid::footprint)
+            .collect();
+        // Between two pillars, over neither: held up by both.
+        assert!(hull_contains(&corners, (0.0, 0.0)));
+        assert!(hull_contains(&corners, (15.0, 45.0)));
+        assert!(!hull_contains(&corners, (15.1, 0.0)));
+        assert!(!hull_contains(&corners, (0.0, 45.1)));
+        assert!(!hull_contains(&[], (0.0, 0.0)));
     }
 }

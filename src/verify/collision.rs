@@ -285,10 +285,10 @@ impl World {
             .obstacles
             .iter()
             .map(|o| {
-                let half = o.size / 2.0;
+                let Solid { centre, half } = Solid::aligned(&o.centre, &o.size);
                 Obstacle {
                     name: o.name.clone(),
-                    pose: PPose::from_translation(to_vector(&o.centre)),
+                    pose: to_parry(&centre),
                     cuboid: Cuboid::new(to_vector(&half)),
                     bounds: Bounds::of(&[o.centre - half, o.centre + half], 0.0),
                 }
@@ -485,14 +485,24 @@ impl World {
         }
     }
 
-    /// How a pair may touch: the carried block rests on the table and on blocks, a tool's tip
-    /// touches them, and the cup, pointing down onto a block's top face, presses onto it as far
-    /// as it can take a block. Nothing else touches.
+    /// How a pair may touch: the carried block rests on the table, on blocks and on
+    /// obstacles, a tool's tip touches them, and the cup, pointing down onto a block's top
+    /// face, presses onto it as far as it can take a block. The base column may stand against
+    /// what stands beside it (the scene check reports anything inside it); its distance to
+    /// what never moves says nothing about the motion, so it is no clearance. Nothing else
+    /// touches.
     fn rule(&self, pair: Pair, part: &Placed, block: Option<&Placed>) -> Rule {
-        let cup = self.robot.collision().links.len().checked_sub(1);
+        let model = self.robot.collision();
+        let cup = model.links.len().checked_sub(1);
         match pair {
-            // A block is set down; a pen's tip draws on the table or a block.
-            Pair(Thing::Held(_) | Thing::Tool, Thing::Table | Thing::Block(_)) => {
+            // A block is set down; a pen's tip draws on the table, a block or an obstacle.
+            Pair(
+                Thing::Held(_) | Thing::Tool,
+                Thing::Table | Thing::Block(_) | Thing::Obstacle(_),
+            ) => Rule::Rests(RESTING_TOLERANCE),
+            Pair(Thing::Link(i), Thing::Block(_) | Thing::Obstacle(_))
+                if model.links.get(i).is_some_and(|l| l.frame == 0) =>
+            {
                 Rule::Rests(RESTING_TOLERANCE)
             }
             Pair(Thing::Link(i), Thing::Block(_))
