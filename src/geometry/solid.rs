@@ -115,13 +115,6 @@ impl Solid {
         )
     }
 
-    /// Whether the point `(x, y)` lies over (or under) the box's footprint.
-    pub fn covers(&self, x: f64, y: f64) -> bool {
-        let local =
-            self.centre.inverse() * nalgebra::Point3::new(x, y, self.centre.translation.vector.z);
-        local.x.abs() <= self.half.x && local.y.abs() <= self.half.y
-    }
-
     /// Whether this box, dropped straight down onto `lower`, would land on it: their
     /// footprints overlap by more than [`FOOTPRINT_OVERLAP`] (boxes side by side, touching, do
     /// not).
@@ -177,7 +170,6 @@ mod tests {
         let on_top = Solid::block(&Isometry3::translation(0.0, 0.0, 30.0), &size);
         assert!(a.distance_to(&on_top).abs() < 1e-9);
         assert!((a.top() - 30.0).abs() < 1e-12);
-        assert!(a.covers(14.9, -14.9) && !a.covers(15.1, 0.0));
         // High above, a box lands on another where their footprints overlap, even off-centre.
         let high = |x: f64| Solid::block(&Isometry3::translation(x, 0.0, 100.0), &size);
         assert!(high(29.0).over(&a) && !high(30.0).over(&a) && !high(30.1).over(&a));
