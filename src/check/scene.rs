@@ -128,57 +128,33 @@ impl Solids<'_> {
     /// Block `i` inside a block declared before it, or inside an obstacle.
     fn overlaps(&self, i: usize) -> Vec<Diagnostic> {
         let (block, solid) = (&self.scene.blocks[i], &self.blocks[i]);
-        let mut found = Vec::new();
-        for (other, other_solid) in self.scene.blocks.iter().zip(&self.blocks).take(i) {
-            let depth = -solid.distance_to(other_solid);
-            if depth > SET_DOWN_TOLERANCE {
-                found.push(
+        let earlier = (self.scene.blocks.iter().zip(&self.blocks).take(i))
+            .map(|(b, s)| (format!("block `{}`", b.name), b.span, s));
+        let obstacles = (self.scene.obstacles.iter().zip(&self.obstacles))
+            .map(|(o, s)| (format!("obstacle `{}`", o.name), o.span, s));
+        earlier
+            .chain(obstacles)
+            .filter_map(|(name, span, other)| {
+                let depth = -solid.distance_to(other);
+                (depth > SET_DOWN_TOLERANCE).then(|| {
                     Diagnostic::error(
                         Code::Scene,
                         block.span,
                         format!(
-                            "blocks `{}` and `{}` overlap by {} mm",
+                            "block `{}` is {} mm inside {name}",
                             block.name,
-                            other.name,
                             short(depth)
                         ),
                     )
-                    .label(format!("inside `{}`", other.name))
-                    .with_secondary(other.span, format!("`{}` is here", other.name))
+                    .label(format!("inside {name}"))
+                    .with_secondary(span, format!("{name} is here"))
                     .help(format!(
-                        "move one of them apart, or stack `{}` on `{}` with z = {}",
-                        block.name,
-                        other.name,
-                        short(other_solid.top())
-                    )),
-                );
-            }
-        }
-        for (obstacle, obstacle_solid) in self.scene.obstacles.iter().zip(&self.obstacles) {
-            let depth = -solid.distance_to(obstacle_solid);
-            if depth > SET_DOWN_TOLERANCE {
-                found.push(
-                    Diagnostic::error(
-                        Code::Scene,
-                        block.span,
-                        format!(
-                            "block `{}` is {} mm inside obstacle `{}`",
-                            block.name,
-                            short(depth),
-                            obstacle.name
-                        ),
-                    )
-                    .label(format!("inside `{}`", obstacle.name))
-                    .with_secondary(obstacle.span, format!("`{}` is here", obstacle.name))
-                    .help(format!(
-                        "move the block clear of `{}`, or set it on top with z = {}",
-                        obstacle.name,
-                        short(obstacle_solid.top())
-                    )),
-                );
-            }
-        }
-        found
+                        "move it clear of {name}, or set it on top with z = {}",
+                        short(other.top())
+                    ))
+                })
+            })
+            .collect()
     }
 
     /// Block `i` with nothing under it: the table, or the highest block or obstacle under its
