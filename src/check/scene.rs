@@ -1,11 +1,11 @@
 //! The scene as declared: every block stands on something, inside nothing, and nothing stands
 //! where the arm's base is.
 //!
-//! A block sunk into the table, into another block or into an obstacle is an error (the
-//! dense check would otherwise measure the arm against a world that cannot be); a block with
-//! nothing under it is a warning, since it is almost always a top face given where the
-//! bottom face belongs. Contact up to [`SET_DOWN_TOLERANCE`] is resting, as when a block is
-//! set down.
+//! A block sunk into the table, into another block or into an obstacle, or anything inside
+//! the arm's base column, is an error (the dense check would otherwise measure the arm against
+//! a world that cannot be); a block with nothing under it, or with its centre outside what
+//! holds it up, is a warning, since it is almost always a top face given where the bottom
+//! face belongs. Contact up to [`SET_DOWN_TOLERANCE`] is resting, as when a block is set down.
 
 use crate::diagnostic::{Code, Diagnostic, Diagnostics};
 use crate::geometry::Solid;
@@ -40,12 +40,10 @@ pub(super) fn check(scene: &Scene, robot: &Robot, diagnostics: &mut Diagnostics)
             .map(|o| Solid::aligned(&o.centre, &o.size))
             .collect(),
     };
-    for (name, span, solid) in (scene.blocks.iter())
+    let named = (scene.blocks.iter())
         .map(|b| (format!("block `{}`", b.name), b.span))
-        .chain((scene.obstacles.iter()).map(|o| (format!("obstacle `{}`", o.name), o.span)))
-        .zip(solids.blocks.iter().chain(&solids.obstacles))
-        .map(|((name, span), solid)| (name, span, solid))
-    {
+        .chain((scene.obstacles.iter()).map(|o| (format!("obstacle `{}`", o.name), o.span)));
+    for ((name, span), solid) in named.zip(solids.blocks.iter().chain(&solids.obstacles)) {
         if let Some(d) = solids.on_the_base(&name, span, solid) {
             diagnostics.push(d);
         }
@@ -78,7 +76,7 @@ impl Solids<'_> {
             })
             .max_by(|x, y| x.1.total_cmp(&y.1))?;
         let top = link.a[2].max(link.b[2]) + link.radius;
-        (depth > 0.0).then(|| {
+        (depth > SET_DOWN_TOLERANCE).then(|| {
             Diagnostic::error(
                 Code::Scene,
                 span,
