@@ -406,31 +406,7 @@ impl Elaborator<'_> {
                 let v = self.eval(e, ctx);
                 match v {
                     Ok(Value::Pose(p)) => {
-                        // Scaled first: the norm of (1e300, 0, 0) would overflow.
-                        let v = p.translation.vector;
-                        let scale = v.amax();
-                        let length = if scale > 0.0 {
-                            scale * (v / scale).norm()
-                        } else {
-                            0.0
-                        };
-                        let span = self.robot.span();
-                        if length > span {
-                            let d = Diagnostic::error(
-                                Code::Range,
-                                e.span,
-                                format!(
-                                    "a tool point {} mm from the cup is beyond the arm's \
-                                     {} mm reach",
-                                    short(length),
-                                    short(span)
-                                ),
-                            )
-                            .label("the tool point, relative to the suction tip")
-                            .help(
-                                "give the tool point's offset from the suction tip in mm, \
-                                 e.g. `tool p(0, 0, 40, 0, 0, 0)` for a 40 mm pen",
-                            );
+                        if let Some(d) = self.tool_beyond_reach(&p, e.span) {
                             Err(self.report_in(ctx, d))
                         } else {
                             ctx.settings.tool = p;
@@ -458,5 +434,36 @@ impl Elaborator<'_> {
             return Err(self.report_in(ctx, d));
         }
         Ok(x)
+    }
+}
+
+impl Elaborator<'_> {
+    /// A `tool` point farther from the cup than the arm reaches: a unit slip, not a tool.
+    fn tool_beyond_reach(&self, tool: &crate::geometry::Pose, span: Span) -> Option<Diagnostic> {
+        // Scaled first: the norm of (1e300, 0, 0) would overflow.
+        let v = tool.translation.vector;
+        let scale = v.amax();
+        let length = if scale > 0.0 {
+            scale * (v / scale).norm()
+        } else {
+            0.0
+        };
+        let reach = self.robot.span();
+        (length > reach).then(|| {
+            Diagnostic::error(
+                Code::Range,
+                span,
+                format!(
+                    "a tool point {} mm from the cup is beyond the arm's {} mm reach",
+                    short(length),
+                    short(reach)
+                ),
+            )
+            .label("the tool point, relative to the suction tip")
+            .help(
+                "give the tool point's offset from the suction tip in mm, e.g. \
+                 `tool p(0, 0, 40, 0, 0, 0)` for a 40 mm pen",
+            )
+        })
     }
 }
