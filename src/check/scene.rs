@@ -167,12 +167,14 @@ impl Solids<'_> {
             (self.scene.obstacles.iter().zip(&self.obstacles)).map(|(o, s)| (o.name.as_str(), s));
         let (top, name) = other_blocks
             .chain(obstacles)
-            .filter(|(_, s)| s.top() <= bottom + SET_DOWN_TOLERANCE && solid.over(s))
+            .filter(|(_, s)| solid.over(s))
             .map(|(name, s)| (s.top(), format!("`{name}`")))
-            .chain(std::iter::once(match self.scene.table {
-                Some((t, _)) => (t, "the table".to_string()),
-                // With no table the arm's own plane is the floor; a block below it is left be.
-                None => (0.0, "the floor (z = 0)".to_string()),
+            // The world's floor: the table, or with none the arm's own plane (a block below it
+            // is left be).
+            .chain(std::iter::once(if self.world.table {
+                (self.world.floor, "the table".to_string())
+            } else {
+                (self.world.floor, "the floor (z = 0)".to_string())
             }))
             .filter(|(top, _)| *top <= bottom + SET_DOWN_TOLERANCE)
             .max_by(|a, b| a.0.total_cmp(&b.0))?;
