@@ -10,6 +10,7 @@ use std::path::Path;
 use armscript::check::check;
 use armscript::lang::{MemoryLoader, load_source};
 use armscript::robot::{Joints, Robot};
+use armscript::state::ArmState;
 use criterion::{Criterion, criterion_group, criterion_main};
 
 mod generated;
@@ -18,7 +19,8 @@ use generated::generated_script;
 
 fn run(robot: &Robot, loader: &MemoryLoader, path: &str, text: &str) -> usize {
     let loaded = load_source(Path::new(path), text, loader, robot);
-    let checked = check(&loaded.mission, robot, &Joints::zeros());
+    let start = ArmState::new(&loaded.mission.scene, Joints::zeros());
+    let checked = check(&loaded.mission, robot, &start);
     loaded.diagnostics.len() + checked.diagnostics.len()
 }
 

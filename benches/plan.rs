@@ -15,6 +15,7 @@ use armscript::lang::{Loaded, MemoryLoader, load_source};
 use armscript::pipeline;
 use armscript::plan::plan;
 use armscript::robot::{Joints, Robot};
+use armscript::state::ArmState;
 use armscript::verify::verify;
 use criterion::{Criterion, criterion_group, criterion_main};
 use generated::generated_script;
@@ -31,7 +32,7 @@ fn benches(c: &mut Criterion) {
     let robot = Robot::zju1();
     let stack = std::fs::read_to_string("scripts/lab5_stack.arm").expect("the lab task");
     let lab = loaded(&robot, "scripts/lab5_stack.arm", &stack);
-    let start = Joints::zeros();
+    let start = ArmState::new(&lab.mission.scene, Joints::zeros());
     assert!(pipeline::run(&lab.mission, &robot, &start).ok());
 
     let checked = check(&lab.mission, &robot, &start);
@@ -41,7 +42,7 @@ fn benches(c: &mut Criterion) {
     });
     let trajectory = plan(&lab.mission, &steps, &robot, &start).expect("plans");
     c.bench_function("verify_lab5_stack", |b| {
-        b.iter(|| verify(black_box(&trajectory), &lab.mission, &robot));
+        b.iter(|| verify(black_box(&trajectory), &lab.mission, &robot, &start));
     });
     // What `arm check` does after parsing: static checks, plan, dense checks.
     c.bench_function("check_plan_verify_lab5_stack", |b| {
@@ -52,6 +53,7 @@ fn benches(c: &mut Criterion) {
     group.sample_size(10);
     for n in [1_000, 10_000] {
         let big = loaded(&robot, "big.arm", &generated_script(n));
+        let start = ArmState::new(&big.mission.scene, Joints::zeros());
         let outcome = pipeline::run(&big.mission, &robot, &start);
         assert!(outcome.ok(), "{:?}", outcome.diagnostics);
         group.bench_function(format!("{n}_motions"), |b| {

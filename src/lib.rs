@@ -12,5 +12,6 @@ pub mod lang;
 pub mod pipeline;
 pub mod plan;
 pub mod robot;
+pub mod state;
 pub mod verify;
 pub mod world;

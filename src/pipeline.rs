@@ -1,12 +1,18 @@
 //! The whole check of an elaborated mission: static checks, the plan, the dense checks. What
-//! `arm check` and `arm plan` run, and later the executor before it moves anything.
+//! `arm check` and `arm plan` run, and the executor before it moves anything.
+//!
+//! It starts from an [`ArmState`] and, when the mission may run, gives the state it ends in:
+//! the last joint state of the plan, the suction as the last switch left it, the blocks where
+//! the mission leaves them, and the tool of the last motion.
 
 use crate::check::check;
 use crate::diagnostic::Diagnostics;
 use crate::lang::Loaded;
-use crate::lang::mission::Mission;
-use crate::plan::{plan, trajectory::Trajectory};
-use crate::robot::{Joints, Robot};
+use crate::lang::mission::{InstructionKind, Mission};
+use crate::plan::plan;
+use crate::plan::trajectory::{EventKind, Trajectory};
+use crate::robot::Robot;
+use crate::state::ArmState;
 use crate::verify::{Report, verify};
 
 /// Everything known about a mission after checking it.
@@ -18,6 +24,8 @@ pub struct Outcome {
     pub trajectory: Option<Trajectory>,
     /// The dense checks of the plan.
     pub report: Option<Report>,
+    /// The state the plan ends in, when there is a plan.
+    pub end: Option<ArmState>,
 }
 
 impl Outcome {
@@ -25,40 +33,42 @@ impl Outcome {
     pub fn ok(&self) -> bool {
         self.trajectory.is_some() && !self.diagnostics.has_errors()
     }
+
+    fn refused(diagnostics: Diagnostics) -> Outcome {
+        Outcome {
+            diagnostics,
+            trajectory: None,
+            report: None,
+            end: None,
+        }
+    }
 }
 
-/// Checks `mission` statically, plans it, and checks the plan densely. A stage runs only when
-/// the ones before it found no error (a plan of a broken mission would say nothing true).
-pub fn run(mission: &Mission, robot: &Robot, start: &Joints) -> Outcome {
+/// Checks `mission` statically, plans it, and checks the plan densely, from `start`. A stage
+/// runs only when the ones before it found no error (a plan of a broken mission would say
+/// nothing true).
+pub fn run(mission: &Mission, robot: &Robot, start: &ArmState) -> Outcome {
     let checked = check(mission, robot, start);
     let mut diagnostics = checked.diagnostics.clone();
     let steps = match checked.complete_steps() {
         Some(steps) if !diagnostics.has_errors() => steps,
-        _ => {
-            return Outcome {
-                diagnostics,
-                trajectory: None,
-                report: None,
-            };
-        }
+        _ => return Outcome::refused(diagnostics),
     };
     let trajectory = match plan(mission, &steps, robot, start) {
         Ok(t) => t,
         Err(found) => {
             diagnostics.extend(found);
-            return Outcome {
-                diagnostics,
-                trajectory: None,
-                report: None,
-            };
+            return Outcome::refused(diagnostics);
         }
     };
-    let report = verify(&trajectory, mission, robot);
+    let report = verify(&trajectory, mission, robot, start);
     diagnostics.extend(report.diagnostics.clone());
+    let end = end_state(&trajectory, mission, robot, start);
     Outcome {
         diagnostics,
         trajectory: Some(trajectory),
         report: Some(report),
+        end: Some(end),
     }
 }
 
@@ -66,20 +76,50 @@ pub fn run(mission: &Mission, robot: &Robot, start: &Joints) -> Outcome {
 /// checks only (statements with errors are missing from the mission, so a plan of it would say
 /// nothing true, but more findings help); otherwise [`run`]. The outcome's diagnostics include
 /// the elaboration's.
-pub fn run_loaded(loaded: &Loaded, robot: &Robot, start: &Joints) -> Outcome {
+pub fn run_loaded(loaded: &Loaded, robot: &Robot, start: &ArmState) -> Outcome {
     let mut diagnostics = loaded.diagnostics.clone();
     if diagnostics.has_errors() {
         diagnostics.extend(check(&loaded.mission, robot, start).diagnostics);
-        return Outcome {
-            diagnostics,
-            trajectory: None,
-            report: None,
-        };
+        return Outcome::refused(diagnostics);
     }
     let outcome = run(&loaded.mission, robot, start);
     diagnostics.extend(outcome.diagnostics);
     Outcome {
         diagnostics,
         ..outcome
+    }
+}
+
+/// The state `trajectory` leaves the arm in: its events replayed on the start world, the
+/// held block carried to where the cup ends.
+fn end_state(
+    trajectory: &Trajectory,
+    mission: &Mission,
+    robot: &Robot,
+    start: &ArmState,
+) -> ArmState {
+    let mut world = start.world.clone();
+    let mut suction = start.suction;
+    for event in &trajectory.events {
+        if let EventKind::Suction(on) = event.kind {
+            let flange = robot.flange(&trajectory.sample(event.time).state.q);
+            world.carry(&flange);
+            world.switch_suction(on, &flange, robot.suction());
+            suction = on;
+        }
+    }
+    let joints = trajectory.sample(trajectory.duration()).state.q;
+    world.carry(&robot.flange(&joints));
+    let tool = (mission.instructions.iter().rev())
+        .find_map(|i| match &i.kind {
+            InstructionKind::Move(mv) => Some(mv.tool),
+            _ => None,
+        })
+        .unwrap_or(start.tool);
+    ArmState {
+        joints,
+        suction,
+        world,
+        tool,
     }
 }

@@ -142,6 +142,17 @@ impl World {
         }
     }
 
+    /// Switches the suction on or off with the cup at `tool`, what happens is said by
+    /// [`World::suction_on`] and [`World::suction_off`]; the outcome is dropped (the static
+    /// check reports it).
+    pub fn switch_suction(&mut self, on: bool, tool: &Pose, cup: &SuctionCup) {
+        if on {
+            let _ = self.suction_on(tool, cup);
+        } else {
+            let _ = self.suction_off(tool);
+        }
+    }
+
     /// Moves the held block with the cup.
     pub fn carry(&mut self, tool: &Pose) {
         if let Some(held) = self.held {

@@ -12,6 +12,7 @@ use armscript::diagnostic::render::{Style, render};
 use armscript::lang::{Loaded, Loader, load};
 use armscript::pipeline::run_loaded;
 use armscript::robot::{Joints, Robot};
+use armscript::state::ArmState;
 
 use crate::common::{arm, code};
 
@@ -37,7 +38,11 @@ fn scripts_in(dir: &str) -> Vec<PathBuf> {
 fn checked(path: &Path) -> (Loaded, Vec<armscript::diagnostic::Diagnostic>) {
     let robot = Robot::zju1();
     let loaded = load(path, &Fs, &robot).expect("the script exists");
-    let outcome = run_loaded(&loaded, &robot, &Joints::zeros());
+    let outcome = run_loaded(
+        &loaded,
+        &robot,
+        &ArmState::new(&loaded.mission.scene, Joints::zeros()),
+    );
     let list = outcome.diagnostics.sorted().into_iter().cloned().collect();
     (loaded, list)
 }

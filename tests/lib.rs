@@ -21,3 +21,4 @@ mod kinematics;
 mod language;
 mod plan;
 mod robustness;
+mod state;

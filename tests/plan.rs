@@ -12,6 +12,7 @@ use armscript::lang::{Loaded, Loader, MemoryLoader, load, load_source};
 use armscript::pipeline::{Outcome, run_loaded};
 use armscript::plan::trajectory::{SegmentKind, Trajectory};
 use armscript::robot::{DOF, Joints, LIMIT_TOLERANCE, Robot};
+use armscript::state::ArmState;
 use nalgebra::Isometry3;
 use proptest::prelude::*;
 
@@ -31,14 +32,22 @@ fn plan_text(text: &str) -> (Loaded, Outcome) {
     let scene = std::fs::read_to_string("scripts/lab5_scene.arm").expect("the lab scene");
     let loader = MemoryLoader::new().with("scripts/lab5_scene.arm", scene);
     let loaded = load_source(Path::new("scripts/test.arm"), text, &loader, &robot);
-    let outcome = run_loaded(&loaded, &robot, &Joints::zeros());
+    let outcome = run_loaded(
+        &loaded,
+        &robot,
+        &ArmState::new(&loaded.mission.scene, Joints::zeros()),
+    );
     (loaded, outcome)
 }
 
 fn plan_file(path: &Path) -> (Loaded, Outcome) {
     let robot = Robot::zju1();
     let loaded = load(path, &Fs, &robot).expect("the script exists");
-    let outcome = run_loaded(&loaded, &robot, &Joints::zeros());
+    let outcome = run_loaded(
+        &loaded,
+        &robot,
+        &ArmState::new(&loaded.mission.scene, Joints::zeros()),
+    );
     (loaded, outcome)
 }
 

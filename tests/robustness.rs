@@ -7,6 +7,7 @@ use armscript::diagnostic::render::{Style, render};
 use armscript::lang::{MemoryLoader, load_source};
 use armscript::pipeline::run_loaded;
 use armscript::robot::{Joints, Robot};
+use armscript::state::ArmState;
 use proptest::prelude::*;
 
 const TOKENS: &[&str] = &[
@@ -115,7 +116,11 @@ fn run(text: &str) {
     let scene = std::fs::read_to_string("scripts/lab5_scene.arm").expect("the lab scene");
     let loader = MemoryLoader::new().with("scripts/lab5_scene.arm", scene);
     let loaded = load_source(Path::new("scripts/fuzz.arm"), text, &loader, &robot);
-    let outcome = run_loaded(&loaded, &robot, &Joints::zeros());
+    let outcome = run_loaded(
+        &loaded,
+        &robot,
+        &ArmState::new(&loaded.mission.scene, Joints::zeros()),
+    );
     if let Some(trajectory) = &outcome.trajectory {
         // Whatever was planned samples to finite numbers everywhere.
         let end = trajectory.duration();

@@ -12,6 +12,7 @@ mod scene;
 use crate::diagnostic::Diagnostics;
 use crate::lang::mission::Mission;
 use crate::robot::{Branch, Joints, Robot};
+use crate::state::ArmState;
 
 /// A motion with its joint states.
 #[derive(Clone, Debug, PartialEq)]
@@ -55,8 +56,8 @@ impl Checked {
     }
 }
 
-/// Checks `mission` for `robot`, starting from the joint state `start`.
-pub fn check(mission: &Mission, robot: &Robot, start: &Joints) -> Checked {
+/// Checks `mission` for `robot`, starting from the arm's state `start`.
+pub fn check(mission: &Mission, robot: &Robot, start: &ArmState) -> Checked {
     let mut diagnostics = Diagnostics::new();
     scene::check(&mission.scene, robot, &mut diagnostics);
     fly::check(mission, &mut diagnostics);

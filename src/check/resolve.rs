@@ -10,6 +10,7 @@ use crate::lang::mission::{
 };
 use crate::lang::value::short;
 use crate::robot::{Branch, IkError, Joints, Robot, Singularities};
+use crate::state::ArmState;
 use crate::world::{Capture, World};
 
 /// A block released higher than this above what it lands on gets a warning (mm).
@@ -20,12 +21,12 @@ const DROP_WARNING_MM: f64 = 5.0;
 pub(super) fn resolve(
     mission: &Mission,
     robot: &Robot,
-    start: &Joints,
+    start: &ArmState,
     diagnostics: &mut Diagnostics,
 ) -> Vec<Option<Step>> {
-    let mut q = *start;
-    let mut world = World::new(&mission.scene);
-    let mut tooled = robot.clone();
+    let mut q = start.joints;
+    let mut world = start.world.clone();
+    let mut tooled = robot.clone().with_tool(start.tool);
     let mut steps = Vec::with_capacity(mission.instructions.len());
     for instruction in &mission.instructions {
         let step = match &instruction.kind {

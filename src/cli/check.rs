@@ -16,6 +16,7 @@ use crate::lang::source::SourceMap;
 use crate::pipeline;
 use crate::plan::trajectory::Trajectory;
 use crate::robot::{Joints, Robot};
+use crate::state::ArmState;
 use crate::verify::{Clearance, Report};
 
 /// Output format of `arm check`.
@@ -93,7 +94,8 @@ pub(crate) fn check_file(
     start: &Joints,
 ) -> std::io::Result<FileResult> {
     let loaded = crate::lang::load(path, &super::FsLoader, robot)?;
-    let outcome = pipeline::run_loaded(&loaded, robot, start);
+    let state = ArmState::new(&loaded.mission.scene, *start);
+    let outcome = pipeline::run_loaded(&loaded, robot, &state);
     let all = outcome.diagnostics;
     let (trajectory, report) = (outcome.trajectory, outcome.report);
     let suppressed = all.suppressed();

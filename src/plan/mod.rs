@@ -34,6 +34,7 @@ use crate::geometry::{Pose, rad_to_deg};
 use crate::lang::mission::{Instruction, InstructionKind, Mission, Move, MoveKind, Target};
 use crate::lang::value::short;
 use crate::robot::{DOF, IkError, Joints, Robot};
+use crate::state::ArmState;
 
 /// Where a line flies into or out of a joint move, the share of each joint's speed and
 /// acceleration limits the line may hand over at: the joint move's spline needs room to take
@@ -54,9 +55,9 @@ pub fn plan(
     mission: &Mission,
     steps: &[&Step],
     robot: &Robot,
-    start: &Joints,
+    start: &ArmState,
 ) -> Result<Trajectory, Diagnostics> {
-    let start = *start;
+    let start = start.joints;
     let mut planner = Planner {
         mission,
         robot,

@@ -27,7 +27,7 @@ use crate::plan::line::LineProfile;
 use crate::plan::spline::JointState;
 use crate::plan::trajectory::{EventKind, Motion, Segment, Trajectory};
 use crate::robot::{DOF, Joints, Robot, Singularities};
-use crate::world::World;
+use crate::state::ArmState;
 
 /// Sampling period of the dense checks, s.
 pub const SAMPLE_PERIOD: f64 = 1e-3;
@@ -98,8 +98,13 @@ struct Hit {
 /// The worst of something per instruction: `(amount, message, time)`.
 type Worst = Vec<Option<(f64, String, f64)>>;
 
-/// Runs the dense checks on `trajectory`, planned from `mission` for `robot`.
-pub fn verify(trajectory: &Trajectory, mission: &Mission, robot: &Robot) -> Report {
+/// Runs the dense checks on `trajectory`, planned from `mission` for `robot` from `start`.
+pub fn verify(
+    trajectory: &Trajectory,
+    mission: &Mission,
+    robot: &Robot,
+    start: &ArmState,
+) -> Report {
     let n = mission.instructions.len();
     let mut report = Report {
         peaks: vec![Peaks::default(); trajectory.segments.len()],
@@ -191,7 +196,7 @@ pub fn verify(trajectory: &Trajectory, mission: &Mission, robot: &Robot) -> Repo
             ));
         }
     }
-    collisions(trajectory, mission, robot, &speeds, &mut report);
+    collisions(trajectory, mission, robot, start, &speeds, &mut report);
     report
 }
 
@@ -397,6 +402,7 @@ fn collisions(
     trajectory: &Trajectory,
     mission: &Mission,
     robot: &Robot,
+    start: &ArmState,
     speeds: &[Joints],
     report: &mut Report,
 ) {
@@ -404,8 +410,8 @@ fn collisions(
         return;
     }
     let obstacles = Obstacles::new(robot, &mission.scene);
-    let mut world = World::new(&mission.scene);
-    let mut tool = Isometry3::identity();
+    let mut world = start.world.clone();
+    let mut tool = start.tool;
     let mut first_hit: Vec<Option<(f64, Hit)>> = vec![None; mission.instructions.len()];
     let largest_block = mission
         .scene
@@ -486,17 +492,9 @@ fn collisions(
         }
         // An event happens after the arm has been probed where it is (which also probes the
         // start of a mission that begins with one).
-        if let Some(event) = event_of(seg, trajectory) {
+        if let Some(EventKind::Suction(on)) = event_of(seg, trajectory) {
             let flange = robot.flange(&seg.sample(0.0).q);
-            match event {
-                EventKind::Suction(true) => {
-                    let _ = world.suction_on(&flange, robot.suction());
-                }
-                EventKind::Suction(false) => {
-                    let _ = world.suction_off(&flange);
-                }
-                EventKind::Log(_) => {}
-            }
+            world.switch_suction(*on, &flange, robot.suction());
         }
     }
     report_hits(first_hit, mission, report);
@@ -615,10 +613,11 @@ mod tests {
     fn a_velocity_jump_between_segments_is_caught() {
         let robot = Robot::zju1();
         let (mission, smooth) = wait_then_move(0.0);
-        let report = verify(&smooth, &mission, &robot);
+        let start = ArmState::new(&mission.scene, Joints::zeros());
+        let report = verify(&smooth, &mission, &robot, &start);
         assert!(report.diagnostics.is_empty(), "{:?}", report.diagnostics);
         let (mission, jumping) = wait_then_move(0.3);
-        let report = verify(&jumping, &mission, &robot);
+        let report = verify(&jumping, &mission, &robot, &start);
         let found: Vec<_> = report.diagnostics.iter().collect();
         assert_eq!(found.len(), 1, "{found:?}");
         assert_eq!(found[0].code, Code::Limit);
