@@ -120,6 +120,19 @@ impl FileResult {
         self.diagnostics.len() - self.errors()
     }
 
+    /// The 1-based source line of a statement.
+    pub(crate) fn line_of(&self, span: crate::lang::source::Span) -> usize {
+        self.sources.location(span).line
+    }
+
+    /// The source line of the statement segment `k` of the plan comes from (0 if none).
+    pub(crate) fn segment_line(&self, k: usize) -> usize {
+        let instruction = (self.trajectory.as_ref())
+            .and_then(|t| t.segments.get(k))
+            .and_then(|seg| self.mission.instructions.get(seg.instruction));
+        instruction.map_or(0, |i| self.line_of(i.span))
+    }
+
     /// The nearest approach of the whole mission.
     pub(crate) fn clearance(&self) -> Option<&Clearance> {
         self.report.as_ref()?.min_clearance.as_ref()

@@ -12,8 +12,7 @@ use super::output::{plural, print, print_json, stdout_style};
 use super::{Failure, samples};
 use crate::diagnostic::Diagnostic;
 use crate::diagnostic::render::{render, to_json};
-use crate::lang::source::Span;
-use crate::plan::trajectory::{Segment, Trajectory};
+use crate::plan::trajectory::Trajectory;
 use crate::robot::Robot;
 use crate::verify::{Peaks, Report};
 
@@ -130,20 +129,6 @@ fn output_error(path: &Path, e: &std::io::Error) -> Failure {
     Failure::Usage
 }
 
-/// The 1-based source line of a statement.
-pub(crate) fn line_of(result: &FileResult, span: Span) -> usize {
-    result.sources.location(span).line
-}
-
-/// The source line of the statement a segment comes from.
-fn segment_line(result: &FileResult, seg: &Segment) -> usize {
-    result
-        .mission
-        .instructions
-        .get(seg.instruction)
-        .map_or(0, |i| line_of(result, i.span))
-}
-
 /// The `--json` object.
 fn json_report(result: &FileResult) -> serde_json::Value {
     let diagnostics: Vec<serde_json::Value> = result
@@ -159,7 +144,7 @@ fn json_report(result: &FileResult) -> serde_json::Value {
         .map(|(k, seg)| {
             let peaks = peaks_of(report, k);
             json!({
-                "line": segment_line(result, seg),
+                "line": result.segment_line(k),
                 "kind": seg.kind.as_str(),
                 "start_s": seg.start,
                 "duration_s": seg.duration,
@@ -222,7 +207,7 @@ fn text_report(file: &Path, result: &FileResult) -> String {
         let _ = writeln!(
             text,
             "{:>5}  {:<8} {:>9.3} {:>10.3} {:>8.1} {:>8.1}  {}",
-            segment_line(result, seg),
+            result.segment_line(k),
             seg.kind.as_str(),
             seg.start,
             seg.duration,

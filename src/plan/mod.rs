@@ -23,6 +23,8 @@ pub mod trajectory;
 
 use std::sync::Arc;
 
+use nalgebra::Isometry3;
+
 use line::{LineError, LineLimits, LinePath, LineProfile, Place};
 use scurve::{Limits, SCurve};
 use spline::{Boundary, Spline};
@@ -57,7 +59,6 @@ pub fn plan(
     robot: &Robot,
     start: &ArmState,
 ) -> Result<Trajectory, Diagnostics> {
-    let start = start.joints;
     let mut planner = Planner {
         mission,
         robot,
@@ -65,10 +66,13 @@ pub fn plan(
         trajectory: Trajectory {
             segments: Vec::new(),
             events: Vec::new(),
-            start,
+            start: start.joints,
+            start_suction: start.suction,
+            start_tool: start.tool,
         },
         time: 0.0,
-        q: start,
+        q: start.joints,
+        tool: start.tool,
         handover: HANDOVER,
     };
     let n = mission.instructions.len().min(steps.len());
@@ -194,12 +198,26 @@ struct Planner<'a> {
     trajectory: Trajectory,
     time: f64,
     q: Joints,
+    /// The tool of the last motion planned (the start state's before any).
+    tool: Isometry3<f64>,
     /// The share of the joint limits a line hands over at to a joint move (see [`HANDOVER`]).
     handover: f64,
 }
 
 impl Planner<'_> {
     fn push(&mut self, instruction: usize, kind: SegmentKind, duration: f64, motion: Motion) {
+        self.push_segment(instruction, kind, duration, motion, None);
+    }
+
+    /// Appends a segment (`event`: the index of the event it stands for) and moves the clock on.
+    fn push_segment(
+        &mut self,
+        instruction: usize,
+        kind: SegmentKind,
+        duration: f64,
+        motion: Motion,
+        event: Option<usize>,
+    ) {
         let (most, help) = if kind == SegmentKind::Wait {
             (MAX_WAIT_DURATION, "a wait may take at most 24 h")
         } else {
@@ -221,12 +239,17 @@ impl Planner<'_> {
             // Keep the trajectory finite: nothing after this is planned on a broken time.
             return;
         }
+        if let InstructionKind::Move(mv) = &self.mission.instructions[instruction].kind {
+            self.tool = mv.tool;
+        }
         self.trajectory.segments.push(Segment {
             start: self.time,
             duration,
             instruction,
             kind,
             motion,
+            tool: self.tool,
+            event,
         });
         self.time += duration;
     }
@@ -241,7 +264,14 @@ impl Planner<'_> {
             instruction,
             kind,
         });
-        self.push(instruction, segment_kind, 0.0, Motion::Hold(self.q));
+        let event = self.trajectory.events.len() - 1;
+        self.push_segment(
+            instruction,
+            segment_kind,
+            0.0,
+            Motion::Hold(self.q),
+            Some(event),
+        );
     }
 
     fn report(&mut self, instruction: &Instruction, d: Diagnostic) {
@@ -253,11 +283,12 @@ impl Planner<'_> {
         // A joint move may not manage to take over from a fast line (or hand over to one):
         // then the lines hand over slower, and the chain is planned again.
         let outer = std::mem::take(&mut self.diagnostics);
-        let (segments, events, time, q) = (
+        let (segments, events, time, q, tool) = (
             self.trajectory.segments.len(),
             self.trajectory.events.len(),
             self.time,
             self.q,
+            self.tool,
         );
         for (attempt, handover) in HANDOVER_TRIES.iter().enumerate() {
             self.handover = *handover;
@@ -268,7 +299,7 @@ impl Planner<'_> {
             }
             self.trajectory.segments.truncate(segments);
             self.trajectory.events.truncate(events);
-            (self.time, self.q) = (time, q);
+            (self.time, self.q, self.tool) = (time, q, tool);
             self.diagnostics = Diagnostics::new();
         }
         let found = std::mem::replace(&mut self.diagnostics, outer);

@@ -25,7 +25,7 @@ use crate::lang::mission::{InstructionKind, Mission};
 use crate::lang::value::short;
 use crate::plan::line::LineProfile;
 use crate::plan::spline::JointState;
-use crate::plan::trajectory::{EventKind, Motion, Segment, Trajectory};
+use crate::plan::trajectory::{EventKind, Motion, Trajectory};
 use crate::robot::{DOF, Joints, Robot, Singularities};
 use crate::state::ArmState;
 
@@ -411,7 +411,6 @@ fn collisions(
     }
     let obstacles = Obstacles::new(robot, &mission.scene);
     let mut world = start.world.clone();
-    let mut tool = start.tool;
     let mut first_hit: Vec<Option<(f64, Hit)>> = vec![None; mission.instructions.len()];
     let largest_block = mission
         .scene
@@ -420,9 +419,7 @@ fn collisions(
         .map(|b| b.size.norm())
         .fold(0.0, f64::max);
     for (k, seg) in trajectory.segments.iter().enumerate() {
-        if let InstructionKind::Move(mv) = &mission.instructions[seg.instruction].kind {
-            tool = mv.tool;
-        }
+        let tool = seg.tool;
         let arms = lever_arms(robot, &tool, largest_block);
         // Two moving parts can close on each other at the sum of their speeds.
         let bound = 2.0 * (0..DOF).map(|j| speeds[k][j] * arms[j]).sum::<f64>() * 1.05;
@@ -492,7 +489,8 @@ fn collisions(
         }
         // An event happens after the arm has been probed where it is (which also probes the
         // start of a mission that begins with one).
-        if let Some(EventKind::Suction(on)) = event_of(seg, trajectory) {
+        let event = seg.event.and_then(|e| trajectory.events.get(e));
+        if let Some(EventKind::Suction(on)) = event.map(|e| &e.kind) {
             let flange = robot.flange(&seg.sample(0.0).q);
             world.switch_suction(*on, &flange, robot.suction());
         }
@@ -537,18 +535,6 @@ fn report_hits(first_hit: Vec<Option<(f64, Hit)>>, mission: &Mission, report: &m
     }
 }
 
-/// The event a zero-duration segment stands for.
-fn event_of<'t>(seg: &Segment, trajectory: &'t Trajectory) -> Option<&'t EventKind> {
-    if seg.duration > 0.0 {
-        return None;
-    }
-    trajectory
-        .events
-        .iter()
-        .find(|e| e.instruction == seg.instruction && (e.time - seg.start).abs() < 1e-12)
-        .map(|e| &e.kind)
-}
-
 /// A bound on how fast any point of the arm (with this tool and a block of this diagonal) can
 /// move when each joint moves at most at `qd_peak`, mm/s: the bound conservative advancement
 /// relies on.
@@ -570,7 +556,7 @@ mod tests {
     use super::*;
     use crate::lang::{MemoryLoader, load_source};
     use crate::plan::spline::{Boundary, Spline};
-    use crate::plan::trajectory::SegmentKind;
+    use crate::plan::trajectory::{Segment, SegmentKind};
 
     /// A wait, then a joint move starting with `velocity` (rad/s, joint 1): a jump unless 0.
     fn wait_then_move(velocity: f64) -> (Mission, Trajectory) {
@@ -591,6 +577,8 @@ mod tests {
                     instruction: 0,
                     kind: SegmentKind::Wait,
                     motion: Motion::Hold(Joints::zeros()),
+                    tool: Isometry3::identity(),
+                    event: None,
                 },
                 Segment {
                     start: 1.0,
@@ -601,10 +589,14 @@ mod tests {
                         spline: Arc::new(spline),
                         offset: 0.0,
                     },
+                    tool: Isometry3::identity(),
+                    event: None,
                 },
             ],
             events: Vec::new(),
             start: Joints::zeros(),
+            start_suction: false,
+            start_tool: Isometry3::identity(),
         };
         (loaded.mission, trajectory)
     }
