@@ -6,6 +6,7 @@
 
 pub mod check;
 pub mod cli;
+pub mod collision;
 pub mod diagnostic;
 pub mod geometry;
 pub mod lang;

@@ -14,9 +14,7 @@
 //!    within [`NEAR`] of contact. Blocks are picked up and set down as the course simulator
 //!    does ([`crate::world`]).
 
-pub mod collision;
-
-use collision::{Against, Contact, Nearest, Probe, World as Obstacles};
+use crate::collision::{Against, Collider, Contact, Nearest, Probe};
 use nalgebra::Isometry3;
 
 use crate::diagnostic::{Code, Diagnostic, Diagnostics};
@@ -409,7 +407,7 @@ fn collisions(
     if robot.collision().links.is_empty() {
         return;
     }
-    let obstacles = Obstacles::new(robot, &mission.scene);
+    let obstacles = Collider::new(robot, &mission.scene);
     let mut world = start.world.clone();
     let mut first_hit: Vec<Option<(f64, Hit)>> = vec![None; mission.instructions.len()];
     let largest_block = mission

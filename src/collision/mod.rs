@@ -13,37 +13,27 @@
 //! Every shape gets a bounding sphere and box; a pair is only measured exactly when their lower
 //! bound on its distance could matter, so the minimum over all pairs is exact while far pairs
 //! cost almost nothing.
+//!
+//! Pure, and independent of the checker: the dense check probes with it between samples, the
+//! simulated arm at every setpoint it applies.
 
-use nalgebra::{Isometry3, Point3, Vector3};
+mod rules;
+mod shapes;
+
+use nalgebra::{Isometry3, Point3};
 use parry3d_f64::math::Pose as PPose;
-use parry3d_f64::query;
-use parry3d_f64::shape::{Capsule, Cuboid, Segment, Shape};
+use parry3d_f64::shape::Cuboid;
 
 use crate::geometry::{Solid, signed_distance, to_parry, to_vector};
 use crate::lang::mission::Scene;
 use crate::robot::{DOF, Joints, Robot};
 use crate::world::BlockState;
+use rules::Rule;
+use shapes::{Bounds, Placed, Thing};
 
 /// A carried block may sink this far (mm) into the table or the block it is set on and still
 /// only rest on it (what the world lets a block be set down pressed in by).
 pub const RESTING_TOLERANCE: f64 = crate::world::SET_DOWN_TOLERANCE;
-
-/// What can be hit.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Thing {
-    /// Link capsule `k` of the robot's collision model.
-    Link(usize),
-    /// The stick from the flange to a `tool` point.
-    Tool,
-    /// Block `k` of the world, in the cup.
-    Held(usize),
-    /// The table.
-    Table,
-    /// Scene obstacle `k`.
-    Obstacle(usize),
-    /// Block `k` of the world, standing.
-    Block(usize),
-}
 
 /// One pair to measure.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -94,8 +84,8 @@ pub enum Against {
     Arm,
 }
 
-/// The fixed world and the arm's shapes, ready for probing.
-pub struct World {
+/// The fixed world (table, obstacles) and the arm's shapes, ready for probing.
+pub struct Collider {
     robot: Robot,
     /// Height of the table top, when the scene has a table.
     table: Option<f64>,
@@ -110,177 +100,9 @@ struct Obstacle {
     bounds: Bounds,
 }
 
-/// The shape of a part, placed in the world.
-enum Geometry {
-    /// A segment swept by a sphere: links and the tool stick.
-    Capsule {
-        a: Vector3<f64>,
-        b: Vector3<f64>,
-        radius: f64,
-    },
-    /// A box: a block.
-    Cuboid {
-        pose: PPose,
-        /// The same pose, and the half extents, for our own tests.
-        frame: Isometry3<f64>,
-        half: Vector3<f64>,
-        cuboid: Cuboid,
-        /// Height of its lowest corner.
-        bottom: f64,
-    },
-}
-
-/// A part with its bounds.
-struct Placed {
-    thing: Thing,
-    geometry: Geometry,
-    bounds: Bounds,
-}
-
-/// A bounding sphere and an axis-aligned bounding box: cheap lower bounds on distances.
-#[derive(Clone, Copy, Debug, PartialEq)]
-struct Bounds {
-    centre: Vector3<f64>,
-    radius: f64,
-    lo: Vector3<f64>,
-    hi: Vector3<f64>,
-}
-
-impl Bounds {
-    /// The bounds of `points` thickened by `radius`.
-    fn of(points: &[Vector3<f64>], radius: f64) -> Bounds {
-        let mut lo = Vector3::repeat(f64::INFINITY);
-        let mut hi = Vector3::repeat(f64::NEG_INFINITY);
-        for p in points {
-            lo = lo.inf(p);
-            hi = hi.sup(p);
-        }
-        let centre = (lo + hi) / 2.0;
-        let spread = points
-            .iter()
-            .map(|p| (p - centre).norm())
-            .fold(0.0, f64::max);
-        Bounds {
-            centre,
-            radius: spread + radius,
-            lo: lo.add_scalar(-radius),
-            hi: hi.add_scalar(radius),
-        }
-    }
-
-    /// A lower bound on the signed distance between anything inside `self` and anything
-    /// inside `other`: the better of the spheres' and the boxes' bounds. Overlapping boxes
-    /// bound the penetration by their smallest overlap, the shift along that axis that
-    /// separates them.
-    fn gap(&self, other: &Bounds) -> f64 {
-        let spheres = (self.centre - other.centre).norm() - self.radius - other.radius;
-        let apart = (other.lo - self.hi).sup(&(self.lo - other.hi));
-        let boxes = if apart.iter().any(|&d| d > 0.0) {
-            apart.sup(&Vector3::zeros()).norm()
-        } else {
-            apart.max()
-        };
-        spheres.max(boxes)
-    }
-}
-
-/// How a pair may touch.
-#[derive(Clone, Copy, Debug, PartialEq)]
-enum Rule {
-    /// Not at all: touching is a collision, and the distance is clearance.
-    Apart,
-    /// By design, up to this depth (mm); not counted as clearance.
-    Rests(f64),
-}
-
-impl Rule {
-    /// How much overlap is allowed, mm.
-    fn allowance(self) -> f64 {
-        match self {
-            Rule::Apart => 0.0,
-            Rule::Rests(depth) => depth,
-        }
-    }
-}
-
-impl Placed {
-    fn capsule(thing: Thing, a: Vector3<f64>, b: Vector3<f64>, radius: f64) -> Placed {
-        Placed {
-            thing,
-            bounds: Bounds::of(&[a, b], radius),
-            geometry: Geometry::Capsule { a, b, radius },
-        }
-    }
-
-    fn block(thing: Thing, block: &BlockState) -> Placed {
-        let Solid {
-            centre: centre_pose,
-            half,
-        } = Solid::block(&block.pose, &block.size);
-        let corners: [Vector3<f64>; 8] = std::array::from_fn(|i| {
-            let sign = |bit: usize| if i & bit == 0 { -1.0 } else { 1.0 };
-            let corner = Point3::new(sign(1) * half.x, sign(2) * half.y, sign(4) * half.z);
-            (centre_pose * corner).coords
-        });
-        let bounds = Bounds::of(&corners, 0.0);
-        Placed {
-            thing,
-            geometry: Geometry::Cuboid {
-                pose: to_parry(&centre_pose),
-                frame: centre_pose,
-                half,
-                cuboid: Cuboid::new(to_vector(&half)),
-                bottom: bounds.lo.z,
-            },
-            bounds,
-        }
-    }
-
-    /// Height of the lowest point.
-    fn bottom(&self) -> f64 {
-        match &self.geometry {
-            Geometry::Capsule { a, b, radius } => a.z.min(b.z) - radius,
-            Geometry::Cuboid { bottom, .. } => *bottom,
-        }
-    }
-
-    /// The part as a parry shape with its pose.
-    fn parry(&self) -> (PPose, Box<dyn Shape>) {
-        match &self.geometry {
-            Geometry::Capsule { a, b, radius } => (
-                PPose::IDENTITY,
-                Box::new(Capsule::new(to_vector(a), to_vector(b), *radius)),
-            ),
-            Geometry::Cuboid { pose, cuboid, .. } => (*pose, Box::new(*cuboid)),
-        }
-    }
-
-    /// Signed distance to another part.
-    fn distance_to(&self, other: &Placed) -> f64 {
-        if let (
-            Geometry::Capsule { a, b, radius },
-            Geometry::Capsule {
-                a: c,
-                b: d,
-                radius: r,
-            },
-        ) = (&self.geometry, &other.geometry)
-        {
-            let one = Segment::new(to_vector(a), to_vector(b));
-            let two = Segment::new(to_vector(c), to_vector(d));
-            return query::details::distance_segment_segment(&PPose::IDENTITY, &one, &two)
-                - radius
-                - r;
-        }
-        let (p1, s1) = self.parry();
-        let (p2, s2) = other.parry();
-        signed_distance(&p1, s1.as_ref(), &p2, s2.as_ref())
-    }
-}
-
-impl World {
+impl Collider {
     /// The world of a scene, for a robot with its collision model.
-    pub fn new(robot: &Robot, scene: &Scene) -> World {
+    pub fn new(robot: &Robot, scene: &Scene) -> Collider {
         let obstacles = scene
             .obstacles
             .iter()
@@ -294,7 +116,7 @@ impl World {
                 }
             })
             .collect();
-        World {
+        Collider {
             robot: robot.clone(),
             table: scene.table.map(|(z, _)| z),
             obstacles,
@@ -468,73 +290,6 @@ impl World {
         pairs
     }
 
-    /// Whether two moving things are checked against each other.
-    fn may_touch(&self, a: Thing, b: Thing) -> bool {
-        let model = self.robot.collision();
-        match (a, b) {
-            (Thing::Link(i), Thing::Link(j)) => model.pairs.contains(&(i.min(j), i.max(j))),
-            // The tool stick continues the cup: it meets what the cup can meet.
-            (Thing::Link(i), Thing::Tool) | (Thing::Tool, Thing::Link(i)) => {
-                let cup = model.links.len().saturating_sub(1);
-                model.pairs.contains(&(i.min(cup), i.max(cup)))
-            }
-            (Thing::Link(i), Thing::Held(_)) | (Thing::Held(_), Thing::Link(i)) => {
-                !model.holds.contains(&i)
-            }
-            _ => false,
-        }
-    }
-
-    /// How a pair may touch: the carried block rests on the table, on blocks and on
-    /// obstacles, a tool's tip touches them, and the cup, pointing down onto a block's top
-    /// face, presses onto it as far as it can take a block. The base column may stand against
-    /// what stands beside it (the scene check reports anything inside it); its distance to
-    /// what never moves says nothing about the motion, so it is no clearance. Nothing else
-    /// touches.
-    fn rule(&self, pair: Pair, part: &Placed, block: Option<&Placed>) -> Rule {
-        let model = self.robot.collision();
-        let cup = model.links.len().checked_sub(1);
-        match pair {
-            // A block is set down; a pen's tip draws on the table, a block or an obstacle.
-            Pair(
-                Thing::Held(_) | Thing::Tool,
-                Thing::Table | Thing::Block(_) | Thing::Obstacle(_),
-            ) => Rule::Rests(RESTING_TOLERANCE),
-            Pair(Thing::Link(i), Thing::Block(_) | Thing::Obstacle(_))
-                if model.links.get(i).is_some_and(|l| l.frame == 0) =>
-            {
-                Rule::Rests(RESTING_TOLERANCE)
-            }
-            Pair(Thing::Link(i), Thing::Block(_))
-                if Some(i) == cup && block.is_some_and(|b| self.presses_on(part, b)) =>
-            {
-                Rule::Rests(self.robot.suction().max_gap)
-            }
-            _ => Rule::Apart,
-        }
-    }
-
-    /// Whether the cup points down onto the block's top face, its tip over the face and no
-    /// deeper than the cup gives: as when taking the block.
-    fn presses_on(&self, cup: &Placed, block: &Placed) -> bool {
-        let (Geometry::Capsule { a, b, radius }, Geometry::Cuboid { frame, half, .. }) =
-            (&cup.geometry, &block.geometry)
-        else {
-            return false;
-        };
-        let rules = self.robot.suction();
-        let Some(axis) = (b - a).try_normalize(1e-12) else {
-            return false;
-        };
-        let tip = frame.inverse_transform_point(&Point3::from(b + axis * *radius));
-        let up = frame.rotation * Vector3::z();
-        let pointing_down = (-axis).dot(&up) >= rules.max_tilt.cos();
-        pointing_down
-            && tip.x.abs() <= half.x
-            && tip.y.abs() <= half.y
-            && tip.z >= half.z - rules.max_gap
-    }
-
     fn name(&self, thing: Thing, blocks: &[BlockState]) -> String {
         match thing {
             Thing::Link(k) => self.robot.collision().links[k].name.to_string(),
@@ -559,24 +314,24 @@ enum Other {
     World,
 }
 
-/// Distance between two shapes, negative (the penetration depth) when they overlap.
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::lang::mission::{Obstacle, Scene};
     use crate::lang::source::{FileId, Span};
+    use nalgebra::Vector3;
     use std::f64::consts::PI;
 
     fn span() -> Span {
         Span::new(FileId(0), 0, 0)
     }
 
-    fn world() -> World {
+    fn world() -> Collider {
         let scene = Scene {
             table: Some((0.0, span())),
             ..Scene::default()
         };
-        World::new(&Robot::zju1(), &scene)
+        Collider::new(&Robot::zju1(), &scene)
     }
 
     fn cube(name: &str, x: f64, y: f64, z: f64) -> BlockState {
@@ -639,7 +394,7 @@ mod tests {
             }],
             ..Scene::default()
         };
-        let probe = World::new(&robot, &scene).probe(&q, &Isometry3::identity(), &[], None);
+        let probe = Collider::new(&robot, &scene).probe(&q, &Isometry3::identity(), &[], None);
         assert!(
             probe
                 .hits
@@ -710,45 +465,5 @@ mod tests {
                 .any(|h| h.between == ("forearm".into(), "block `b9`".into())),
             "{probe:?}"
         );
-    }
-
-    #[test]
-    fn bounds_never_exceed_the_true_signed_distance() {
-        // A fixed pseudo-random walk over capsules and boxes, overlapping and apart.
-        let mut seed = 7_u64;
-        let mut next = move || {
-            seed = seed
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1_442_695_040_888_963_407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64 * 200.0 - 100.0
-        };
-        let mut overlapping = 0;
-        for _ in 0..2000 {
-            let a = Placed::capsule(
-                Thing::Tool,
-                Vector3::new(next(), next(), next()),
-                Vector3::new(next(), next(), next()),
-                next().abs() / 4.0,
-            );
-            let rotation = nalgebra::UnitQuaternion::from_euler_angles(next(), next(), next());
-            let b = Placed::block(
-                Thing::Block(0),
-                &BlockState {
-                    name: "b".to_string(),
-                    pose: Isometry3::from_parts(
-                        nalgebra::Translation3::new(next(), next(), next()),
-                        rotation,
-                    ),
-                    size: Vector3::new(next().abs() / 2.0 + 1.0, next().abs() / 2.0 + 1.0, 20.0),
-                },
-            );
-            let exact = a.distance_to(&b);
-            let bound = a.bounds.gap(&b.bounds);
-            assert!(bound <= exact + 1e-9, "bound {bound} > distance {exact}");
-            if exact < 0.0 {
-                overlapping += 1;
-            }
-        }
-        assert!(overlapping > 50, "{overlapping}");
     }
 }
