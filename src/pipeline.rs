@@ -1,12 +1,13 @@
 //! The whole check of an elaborated mission: static checks, the plan, the dense checks. What
 //! `arm check` and `arm plan` run, and the executor before it moves anything.
 //!
-//! It starts from an [`ArmState`] and, when the mission may run, gives the state it ends in:
-//! the last joint state of the plan, the suction as the last switch left it, the blocks where
-//! the mission leaves them, and the tool of the last motion.
+//! It starts from an [`ArmState`] and, when there is a plan, gives the state it ends in: the
+//! last joint state of the plan, the suction as the last switch left it, the blocks where the
+//! mission leaves them, and the tool of the last motion. Every `expect` of the scene is
+//! evaluated on that world.
 
 use crate::check::check;
-use crate::diagnostic::Diagnostics;
+use crate::diagnostic::{Code, Diagnostic, Diagnostics};
 use crate::lang::Loaded;
 use crate::lang::mission::{InstructionKind, Mission};
 use crate::plan::plan;
@@ -14,6 +15,7 @@ use crate::plan::trajectory::{EventKind, Trajectory};
 use crate::robot::Robot;
 use crate::state::ArmState;
 use crate::verify::{Report, verify};
+use crate::world::{World, expect};
 
 /// Everything known about a mission after checking it.
 #[derive(Debug)]
@@ -64,6 +66,7 @@ pub fn run(mission: &Mission, robot: &Robot, start: &ArmState) -> Outcome {
     let report = verify(&trajectory, mission, robot, start);
     diagnostics.extend(report.diagnostics.clone());
     let end = end_state(&trajectory, mission, robot, start);
+    diagnostics.extend_from(unmet_expects(mission, &end.world));
     Outcome {
         diagnostics,
         trajectory: Some(trajectory),
@@ -122,4 +125,31 @@ fn end_state(
         world,
         tool,
     }
+}
+
+/// An error for every `expect` of the mission's scene that `world` does not meet.
+fn unmet_expects<'m>(
+    mission: &'m Mission,
+    world: &'m World,
+) -> impl Iterator<Item = Diagnostic> + 'm {
+    mission.scene.expects.iter().filter_map(move |e| {
+        let verdict = expect::evaluate(e, world);
+        (!verdict.ok).then(|| {
+            let fix = if verdict.miss_mm.is_finite() {
+                "move where the block is set down, or change the expectation"
+            } else {
+                "switch the suction off where the block is to end"
+            };
+            Diagnostic::error(
+                Code::Expect,
+                e.span,
+                format!(
+                    "{} does not hold at the end of the mission",
+                    verdict.expected
+                ),
+            )
+            .label("not met")
+            .help(format!("{}: {fix}", verdict.detail))
+        })
+    })
 }

@@ -123,6 +123,7 @@ fn every_bad_script_reports_exactly_its_marked_diagnostics() {
         "arm::suction",
         "arm::unused",
         "arm::too-large",
+        "arm::expect",
     ] {
         assert!(codes.contains(code), "no bad script produces {code}");
     }

@@ -80,6 +80,8 @@ pub enum Code {
     Io,
     /// The mission is larger than the tool will expand.
     TooLarge,
+    /// An `expect` the world does not meet at the end of the mission.
+    Expect,
 }
 
 impl Code {
@@ -110,6 +112,7 @@ impl Code {
             Code::Shadow => "arm::shadow",
             Code::Io => "arm::io",
             Code::TooLarge => "arm::too-large",
+            Code::Expect => "arm::expect",
         }
     }
 }

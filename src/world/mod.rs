@@ -1,5 +1,8 @@
 //! The world the arm acts in: where the blocks are, which one the cup holds, and the suction
-//! cup's capture and release rules. Pure, shared by the static check and the simulator.
+//! cup's capture and release rules; and whether a world meets the scene's `expect`s
+//! ([`expect`]). Pure, shared by the static check and the simulator.
+
+pub mod expect;
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
@@ -22,6 +25,17 @@ impl BlockState {
     /// The suction pose on top of the block (cup pointing down).
     pub fn top(&self) -> Pose {
         top_of(&self.pose, self.size.z)
+    }
+
+    /// The block's turn about the vertical: the heading of its x axis, rad.
+    pub fn yaw(&self) -> f64 {
+        let x_axis = self.pose.rotation * Vector3::x();
+        x_axis.y.atan2(x_axis.x)
+    }
+
+    /// The centre of its top face, mm.
+    pub fn top_centre(&self) -> Vector3<f64> {
+        (self.pose * nalgebra::Point3::new(0.0, 0.0, self.size.z)).coords
     }
 }
 
