@@ -6,13 +6,19 @@
 
 pub mod check;
 pub mod cli;
+pub mod clock;
 pub mod collision;
 pub mod diagnostic;
 pub mod geometry;
 pub mod lang;
+pub mod link;
 pub mod pipeline;
 pub mod plan;
 pub mod robot;
+pub mod sim;
 pub mod state;
 pub mod verify;
 pub mod world;
+
+/// The serial protocol (the `armscript-protocol` crate): messages, framing, integrity.
+pub use armscript_protocol as protocol;
