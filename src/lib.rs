@@ -9,6 +9,7 @@ pub mod cli;
 pub mod clock;
 pub mod collision;
 pub mod diagnostic;
+pub mod exec;
 pub mod geometry;
 pub mod lang;
 pub mod link;

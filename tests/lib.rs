@@ -21,4 +21,5 @@ mod kinematics;
 mod language;
 mod plan;
 mod robustness;
+mod run;
 mod state;

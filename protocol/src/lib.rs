@@ -239,6 +239,8 @@ pub struct Block {
     pub position: [f64; 3],
     /// Its turn about the vertical, rad.
     pub yaw: f64,
+    /// Its full extents along its own x, y, z, mm.
+    pub size: [f64; 3],
     /// Whether the cup holds it.
     pub held: bool,
 }

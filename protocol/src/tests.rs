@@ -55,6 +55,7 @@ fn every_message() -> Vec<Message> {
             name: text(&"b".repeat(MAX_TEXT)),
             position: [1e6, -1e6, 0.5],
             yaw: -3.0,
+            size: [30.0, 30.0, 1e3],
             held: true,
         }),
     ])

@@ -1,12 +1,16 @@
 //! The `arm` command line: argument parsing, dispatch, and the one place errors become exit
-//! codes (0 success, 1 a negative answer such as an unreachable pose, 2 usage or I/O errors).
+//! codes (0 success, 1 a negative answer such as an unreachable pose or a failed run, 2 usage
+//! or I/O errors, 3 a link that failed).
 
 mod check;
 mod kinematics;
 mod output;
 mod plan;
 mod plot;
+mod progress;
+mod run;
 mod samples;
+mod sim;
 
 use std::process::ExitCode;
 
@@ -34,6 +38,11 @@ enum Command {
     /// Plan a task script: its segments, duration and peaks; optionally a CSV of samples and
     /// an SVG plot.
     Plan(plan::PlanArgs),
+    /// Run a task script on the arm, or on the built-in simulator when no --port is given:
+    /// check it, connect, stream the plan, and report the blocks and every expect.
+    Run(run::RunArgs),
+    /// The simulated ZJU-I, served on a pseudo-terminal for `arm run --port`.
+    Sim(sim::SimArgs),
 }
 
 /// How a command ended, when it did not succeed.
@@ -45,6 +54,8 @@ pub(crate) enum Failure {
     Usage,
     /// Output could not be written (exit 2), e.g. a closed pipe.
     Io(std::io::Error),
+    /// The link to the arm failed (exit 3); its message is already printed.
+    Link,
 }
 
 /// Reads scripts from the file system: the one place the language touches files.
@@ -75,11 +86,14 @@ pub fn run() -> ExitCode {
         Command::Ik(args) => kinematics::ik(args),
         Command::Check(args) => check::run(args),
         Command::Plan(args) => plan::run(args),
+        Command::Run(args) => run::run(args),
+        Command::Sim(args) => sim::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(Failure::Negative) => ExitCode::from(1),
         Err(Failure::Usage) => ExitCode::from(2),
+        Err(Failure::Link) => ExitCode::from(3),
         Err(Failure::Io(e)) if e.kind() == std::io::ErrorKind::BrokenPipe => ExitCode::SUCCESS,
         Err(Failure::Io(e)) => {
             eprintln!("error: cannot write the output: {e}");

@@ -3,6 +3,7 @@
 //! the same code whether an arm or the simulator is at the other end.
 
 use std::io::{self, Read, Write};
+use std::os::fd::AsRawFd;
 use std::time::Duration;
 
 use serialport::{SerialPort, TTYPort};
@@ -150,6 +151,12 @@ impl Pty {
         // as it would a serial port.
         let (master, slave) =
             TTYPort::pair().map_err(|e| io::Error::new(io_kind(&e), e.description))?;
+        // Neither end may leak into programs this one starts: a copy of the device's end
+        // there would keep the host's end from hanging up when the device goes.
+        for fd in [master.as_raw_fd(), slave.as_raw_fd()] {
+            let flags = nix::fcntl::FcntlArg::F_SETFD(nix::fcntl::FdFlag::FD_CLOEXEC);
+            nix::fcntl::fcntl(fd, flags).map_err(io::Error::from)?;
+        }
         let path = slave
             .name()
             .ok_or_else(|| io::Error::other("the pseudo-terminal has no name"))?;

@@ -3,8 +3,8 @@
 //! passes frames between them, damaging, dropping, delaying or cutting them as told, and
 //! pacing them to a baud rate as a real serial line would.
 //!
-//! Frames are counted per direction from the first byte (a frame ends at its zero byte), so
-//! a fault can be put on the 200th setpoint's frame, say, whatever the timing.
+//! Frames are counted per direction from 0 at the first (a frame ends at its zero byte; a lone
+//! zero is no frame), so a fault can be put on the 200th frame, say, whatever the timing.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
@@ -101,6 +101,8 @@ pub struct Injection {
     pub fault: Fault,
     /// When its frame reached the proxy.
     pub at: Instant,
+    /// The frame as it arrived, before the fault (its zero delimiter last).
+    pub frame: Vec<u8>,
 }
 
 /// A running proxy. Dropping it cuts the link.
@@ -191,16 +193,16 @@ impl Pass {
                 }
                 let mut out = std::mem::take(&mut frame);
                 let now = Instant::now();
-                for fault in self
-                    .config
-                    .faults
-                    .iter()
-                    .filter(|f| f.applies(self.way, count))
-                {
+                // A lone zero (a sender flushing the receiver) is passed on, and not counted.
+                let real = out.len() > 1;
+                let faults = self.config.faults.iter();
+                let due = faults.filter(|f| real && f.applies(self.way, count));
+                for fault in due {
                     if let Ok(mut log) = self.injected.lock() {
                         log.push(Injection {
                             fault: fault.clone(),
                             at: now,
+                            frame: out.clone(),
                         });
                     }
                     match fault {
@@ -220,7 +222,9 @@ impl Pass {
                         }
                     }
                 }
-                count += 1;
+                if real {
+                    count += 1;
+                }
                 if let Some(baud) = self.config.baud {
                     // The frame is on the line until its last bit is sent.
                     let on_line =

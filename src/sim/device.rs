@@ -251,11 +251,13 @@ impl Device {
         match message {
             Message::Enable { on } => {
                 self.stream = None;
+                self.applied = None;
                 self.velocity = Joints::zeros();
                 if *on {
                     self.state = State::Ready;
                     self.fault = None;
-                } else {
+                } else if self.state != State::Faulted {
+                    // Switching the drives off leaves a fault latched until they come on.
                     self.state = State::Disabled;
                 }
                 self.feedback(now, out);
@@ -288,6 +290,7 @@ impl Device {
                         name: text(&b.name),
                         position: [p.x, p.y, p.z],
                         yaw: b.yaw(),
+                        size: b.size.into(),
                         held: self.world.held.is_some_and(|h| h.block == i),
                     };
                     self.link.send(&Message::Block(block), out);
@@ -323,6 +326,7 @@ impl Device {
         self.state = State::Disabled;
         self.fault = None;
         self.stream = None;
+        self.applied = None;
         self.velocity = Joints::zeros();
         self.last_heard = now;
         self.events.push(Event::Connected);

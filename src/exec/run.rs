@@ -1,0 +1,299 @@
+//! A whole run: connect, take the arm's state, plan again from it when it is not the one the
+//! script starts from, stream, and on a simulator read back the world and evaluate every
+//! `expect` on it.
+
+use std::sync::atomic::AtomicBool;
+use std::time::Duration;
+
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+
+use super::Failure;
+use super::connect::{Connect, DeviceInfo};
+use super::drive::drive;
+use super::stream::{Setpoints, Streamed, Streamer};
+use crate::clock::Clock;
+use crate::lang::mission::Mission;
+use crate::lang::value::Value;
+use crate::link::Link;
+use crate::link::port::Port;
+use crate::pipeline::{self, Outcome};
+use crate::protocol::{Block, Message, text};
+use crate::robot::{Joints, Robot};
+use crate::state::ArmState;
+use crate::world::expect::{Verdict, evaluate};
+use crate::world::{BlockState, Held, World};
+
+/// How to run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Options {
+    /// The control period.
+    pub period: Duration,
+    /// The largest following error taken, rad.
+    pub max_following_error: f64,
+}
+
+/// How a run went.
+pub enum Run {
+    /// No session could be opened.
+    NoSession(Failure),
+    /// Nothing moved: the arm's state made the plan fail, or does not fit the script.
+    Refused {
+        /// Why, in words.
+        reason: String,
+        /// The check from the arm's state, when there was one.
+        outcome: Option<Box<Outcome>>,
+    },
+    /// The plan was streamed (to its end, or to a failure).
+    Ran(Box<Ran>),
+}
+
+/// A run that moved the arm.
+pub struct Ran {
+    /// The device.
+    pub device: DeviceInfo,
+    /// Why the plan was made again from the arm's state, when it was.
+    pub replanned: Option<String>,
+    /// The check and plan that ran.
+    pub outcome: Outcome,
+    /// What was streamed.
+    pub setpoints: Setpoints,
+    /// How the stream went.
+    pub streamed: Streamed,
+    /// Where the blocks ended, from a simulator.
+    pub blocks: Option<Vec<Block>>,
+    /// Every `expect` of the scene on that world (empty without one).
+    pub expects: Vec<Verdict>,
+}
+
+impl Ran {
+    /// Whether everything went as planned: the stream to its end and every `expect` met.
+    pub fn ok(&self) -> bool {
+        self.streamed.failure.is_none() && self.expects.iter().all(|v| v.ok)
+    }
+}
+
+/// Runs `mission` (whose check from the zero position is `checked`) on the device at `port`.
+/// `on_progress` sees the stream as it goes, with the setpoints streamed.
+#[allow(clippy::too_many_arguments)]
+pub fn run(
+    mission: &Mission,
+    robot: &Robot,
+    checked: Outcome,
+    port: &mut dyn Port,
+    clock: &Clock,
+    interrupt: &AtomicBool,
+    options: &Options,
+    on_progress: &mut dyn FnMut(&Streamed, &Setpoints),
+) -> Run {
+    let mut link = Link::new();
+    let device = match drive(
+        &mut Connect::new(&mut link),
+        port,
+        clock,
+        interrupt,
+        &mut |_| {},
+    ) {
+        Ok(info) => info,
+        Err(failure) => return Run::NoSession(failure),
+    };
+    let state = match state_of(mission, robot, &device) {
+        Ok(state) => state,
+        Err(reason) => {
+            return Run::Refused {
+                reason,
+                outcome: None,
+            };
+        }
+    };
+    let assumed = ArmState::new(&mission.scene, Joints::zeros());
+    let (replanned, outcome) = match differences(&assumed, &state) {
+        None => (None, checked),
+        Some(why) => {
+            let outcome = pipeline::run(mission, robot, &state);
+            if !outcome.ok() {
+                return Run::Refused {
+                    reason: format!("{why}; from there the script does not check"),
+                    outcome: Some(Box::new(outcome)),
+                };
+            }
+            (Some(why), outcome)
+        }
+    };
+    let Some(trajectory) = outcome.trajectory.as_ref() else {
+        return Run::Refused {
+            reason: "there is no plan".to_string(),
+            outcome: Some(Box::new(outcome)),
+        };
+    };
+    let setpoints = Setpoints::new(trajectory, options.period);
+    let mut streamer = Streamer::new(
+        &mut link,
+        &setpoints,
+        device.welcome.queue,
+        options.max_following_error,
+    );
+    let streamed = drive(
+        &mut streamer,
+        port,
+        clock,
+        interrupt,
+        &mut |s: &Streamer<'_>| {
+            on_progress(s.progress(), &setpoints);
+        },
+    );
+    let link_ok = streamed.failure.as_ref().is_none_or(|(f, _)| !f.is_link());
+    let mut blocks = None;
+    if device.welcome.simulated && link_ok {
+        let feedback = streamed.last_feedback.unwrap_or(device.feedback);
+        let quiet = AtomicBool::new(false);
+        let mut query = Connect::world(&mut link, device.welcome, feedback);
+        if let Ok(info) = drive(&mut query, port, clock, &quiet, &mut |_| {}) {
+            blocks = info.blocks;
+        }
+    }
+    // Drives off: the session ends cleanly, and the watchdog has nothing left to guard.
+    let mut bye = Vec::new();
+    link.send(&Message::Enable { on: false }, &mut bye);
+    let _ = port.write_all(&bye);
+    let expects = match &blocks {
+        Some(found) => {
+            let mut world = World::new(&mission.scene);
+            let end = streamed
+                .last_feedback
+                .map_or(state.joints, |f| Joints::from(f.joints));
+            match place_blocks(&mut world, found, &robot.flange(&end)) {
+                Ok(()) => (mission.scene.expects.iter())
+                    .map(|e| evaluate(e, &world))
+                    .collect(),
+                Err(_) => Vec::new(),
+            }
+        }
+        None => Vec::new(),
+    };
+    Run::Ran(Box::new(Ran {
+        device,
+        replanned,
+        outcome,
+        setpoints,
+        streamed,
+        blocks,
+        expects,
+    }))
+}
+
+/// The arm's state as the device reports it, in the world of the mission's scene.
+fn state_of(mission: &Mission, robot: &Robot, device: &DeviceInfo) -> Result<ArmState, String> {
+    let joints = Joints::from(device.feedback.joints);
+    if let Some((j, value, limit)) = robot.first_limit_violation(&joints) {
+        return Err(format!(
+            "the arm reports joint {} at {:.2} deg, beyond its limit of {:.2} deg",
+            j + 1,
+            value.to_degrees(),
+            limit.to_degrees()
+        ));
+    }
+    let mut state = ArmState::new(&mission.scene, joints);
+    state.suction = device.feedback.suction;
+    if let Some(blocks) = &device.blocks {
+        place_blocks(&mut state.world, blocks, &robot.flange(&joints))?;
+    }
+    Ok(state)
+}
+
+/// Puts the blocks where a simulator reports them; the one it says is held is held by the
+/// cup at `flange`. A script that declares no blocks takes the simulator's as they are; one
+/// that declares blocks must declare the same ones.
+fn place_blocks(
+    world: &mut World,
+    blocks: &[Block],
+    flange: &Isometry3<f64>,
+) -> Result<(), String> {
+    if world.blocks.is_empty() {
+        world.blocks = (blocks.iter())
+            .map(|b| BlockState {
+                name: b.name.to_string(),
+                pose: Isometry3::identity(),
+                size: Vector3::from(b.size),
+            })
+            .collect();
+    }
+    if blocks.len() != world.blocks.len() {
+        return Err(format!(
+            "the simulator has {} blocks and the script's scene {}: start it with the \
+             script's scene (`arm sim --pty --scene FILE.arm`)",
+            blocks.len(),
+            world.blocks.len()
+        ));
+    }
+    world.held = None;
+    for b in blocks {
+        let i = usize::from(b.index);
+        let Some(mine) = world.blocks.get_mut(i) else {
+            return Err(format!("the simulator reports a block numbered {i}"));
+        };
+        if text(&mine.name) != b.name {
+            return Err(format!(
+                "block {} is `{}` on the simulator and `{}` in the script's scene: start it \
+                 with the script's scene",
+                i + 1,
+                b.name,
+                mine.name
+            ));
+        }
+        let [x, y, z] = b.position;
+        mine.pose = Isometry3::from_parts(
+            Translation3::new(x, y, z),
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), b.yaw),
+        );
+        if b.held {
+            world.held = Some(Held {
+                block: i,
+                grip: flange.inverse() * mine.pose,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// How the arm's state differs from the one a script assumes, in words (none if it does not).
+pub fn differences(assumed: &ArmState, actual: &ArmState) -> Option<String> {
+    let mut found = Vec::new();
+    if (assumed.joints - actual.joints).amax() > 1e-9 {
+        found.push(format!(
+            "the arm is at {}, not at {}",
+            Value::Joints(actual.joints),
+            Value::Joints(assumed.joints)
+        ));
+    }
+    if assumed.suction != actual.suction {
+        let on = if actual.suction { "on" } else { "off" };
+        found.push(format!("the suction is {on}"));
+    }
+    for (a, b) in assumed.world.blocks.iter().zip(&actual.world.blocks) {
+        let moved = (a.pose.translation.vector - b.pose.translation.vector).norm() > 1e-6
+            || a.pose.rotation.angle_to(&b.pose.rotation) > 1e-9;
+        if moved {
+            let p = b.pose.translation.vector;
+            found.push(format!(
+                "block `{}` is at ({:.1}, {:.1}, {:.1}) mm",
+                b.name, p.x, p.y, p.z
+            ));
+        }
+    }
+    if actual.world.blocks.len() > assumed.world.blocks.len() {
+        let names: Vec<String> = (actual.world.blocks.iter())
+            .map(|b| format!("`{}`", b.name))
+            .collect();
+        found.push(format!(
+            "the simulator's world has blocks {}",
+            names.join(", ")
+        ));
+    }
+    let held = |s: &ArmState| s.world.held.map(|h| h.block);
+    if held(assumed) != held(actual) {
+        if let Some(b) = held(actual).and_then(|i| actual.world.blocks.get(i)) {
+            found.push(format!("the cup holds `{}`", b.name));
+        }
+    }
+    (!found.is_empty()).then(|| found.join(", "))
+}
