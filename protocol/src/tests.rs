@@ -224,3 +224,31 @@ fn the_sequence_tells_a_lost_frame_from_the_next_one() {
         "a frame that does not fit is not counted"
     );
 }
+
+#[test]
+fn the_example_frames_of_the_specification_are_these_bytes() {
+    // docs/protocol.md, "Examples": a heartbeat, a hello, a setpoint, byte for byte.
+    assert_eq!(
+        encoded(0, &Message::Heartbeat),
+        [0x01, 0x06, 0x05, 0xce, 0x63, 0x90, 0xc4, 0x00]
+    );
+    assert_eq!(
+        encoded(0, &Message::Hello { version: 1 }),
+        [0x01, 0x01, 0x06, 0x01, 0x79, 0x20, 0x0f, 0x92, 0x00]
+    );
+    let setpoint = Message::Setpoint(Setpoint {
+        index: 2,
+        joints: [0.0, 0.5, 0.0, 0.0, 0.0, 0.0],
+        suction: true,
+        last: false,
+    });
+    let bytes = encoded(7, &setpoint);
+    assert_eq!(bytes[..5], [0x04, 0x07, 0x03, 0x02, 0x01]);
+    assert_eq!(
+        bytes[bytes.len() - 9..],
+        [0x01, 0x02, 0x01, 0x05, 0x52, 0x8f, 0x61, 0xec, 0x00]
+    );
+    assert_eq!(bytes.len(), 59);
+    // The CRC is CRC-32C: its check value over "123456789".
+    assert_eq!(CRC.checksum(b"123456789"), 0xe306_9283);
+}

@@ -20,8 +20,14 @@ pub const LEAD: Duration = Duration::from_millis(100);
 /// The link counts as lost after this many periods without a word from the device (but
 /// never less than [`MIN_SILENCE`]).
 pub const SILENT_PERIODS: u32 = 2;
-/// The shortest silence taken for a lost link.
-pub const MIN_SILENCE: Duration = Duration::from_millis(10);
+/// The shortest silence taken for a lost link: two periods of the default 20 ms. Shorter
+/// periods keep it, since a desktop system can hold a process up for tens of milliseconds
+/// (seen here: 27 ms at 500 Hz), far below the device's 100 ms watchdog.
+pub const MIN_SILENCE: Duration = Duration::from_millis(40);
+
+/// How long the device has to play the first setpoint once the stream opens: the prefill has
+/// to cross the line first (64 setpoints take 360 ms at 115200 baud).
+pub const STARTUP: Duration = Duration::from_secs(1);
 
 /// The trajectory sampled for streaming: one setpoint per control period, and the statement
 /// each comes from.
@@ -146,6 +152,8 @@ pub struct Streamer<'a> {
     phase: Phase,
     /// When the stream opened.
     t0: Duration,
+    /// When the device's first feedback of a setpoint applied arrived: the schedule's start.
+    anchor: Option<Duration>,
     /// The time of the last tick.
     now: Duration,
     /// The device has said it streams.
@@ -177,6 +185,7 @@ impl<'a> Streamer<'a> {
             max_following_error,
             phase: Phase::Start,
             t0: Duration::ZERO,
+            anchor: None,
             now: Duration::ZERO,
             streaming: false,
             last_heard: Duration::ZERO,
@@ -205,9 +214,17 @@ impl<'a> Streamer<'a> {
         self.plan.setpoints.len() as u32
     }
 
-    /// When setpoint `k` is due to be sent: the first `lead` at once, then one a period.
+    /// When setpoint `k` is due to be sent: the first `lead` at once, then one a period from
+    /// when the device began to play (its first feedback), on the device's pace: the prefill's
+    /// time on the line does not eat into the lead.
     fn due(&self, k: u32) -> Duration {
-        self.t0 + self.plan.period * k.saturating_sub(self.lead)
+        if k < self.lead {
+            return self.t0;
+        }
+        match self.anchor {
+            Some(anchor) => anchor + self.plan.period * (k - self.lead),
+            None => Duration::MAX,
+        }
     }
 
     /// The index of the last setpoint applied, if any.
@@ -217,7 +234,10 @@ impl<'a> Streamer<'a> {
 
     /// The setpoint the device should be playing at `now`.
     fn playing(&self, now: Duration) -> u32 {
-        let elapsed = now.saturating_sub(self.t0).as_nanos();
+        let Some(anchor) = self.anchor else {
+            return 0;
+        };
+        let elapsed = now.saturating_sub(anchor).as_nanos();
         let k = elapsed / self.plan.period.as_nanos().max(1);
         (k.min(u128::from(u32::MAX)) as u32).min(self.count().saturating_sub(1))
     }
@@ -255,6 +275,15 @@ impl<'a> Streamer<'a> {
     fn end(&mut self, now: Duration, out: Vec<u8>) -> Step<Streamed> {
         let failure = self.result.failure.take();
         Step::done(out, self.finish(now, failure))
+    }
+
+    /// How long the device may be silent: a few periods once it plays, [`STARTUP`] before.
+    fn silence_allowed(&self) -> Duration {
+        if self.applied().is_some() {
+            self.silence
+        } else {
+            STARTUP
+        }
     }
 
     /// The setpoint after the last one applied: where a failure found the stream.
@@ -342,7 +371,11 @@ impl Machine for Streamer<'_> {
                 }
                 Received::Message(Message::Feedback(f)) => {
                     self.last_heard = now;
-                    if let Some((failure, index)) = self.feedback(&f) {
+                    let result = self.feedback(&f);
+                    if self.anchor.is_none() && self.applied().is_some() {
+                        self.anchor = Some(now);
+                    }
+                    if let Some((failure, index)) = result {
                         self.fail(now, &mut out, failure, index);
                     } else if f.state == State::Faulted {
                         let reason = "the device reports a fault it did not send".to_string();
@@ -362,7 +395,7 @@ impl Machine for Streamer<'_> {
             }
             return Step::send(out);
         }
-        if now > self.last_heard + self.silence {
+        if now > self.last_heard + self.silence_allowed() {
             let silent = now.saturating_sub(self.last_heard);
             let reason = format!("no word from the device for {} ms", silent.as_millis());
             let at = self.next_to_apply();
@@ -406,7 +439,7 @@ impl Machine for Streamer<'_> {
         } else {
             self.last_sent + self.plan.period
         };
-        send.min(self.last_heard + self.silence + Duration::from_micros(1))
+        send.min(self.last_heard + self.silence_allowed() + Duration::from_micros(1))
             .min(self.last_sent + self.plan.period)
     }
 

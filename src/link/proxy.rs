@@ -186,6 +186,8 @@ impl Pass {
             let Ok(n) = self.from.read(&mut buf, Duration::from_millis(1)) else {
                 break;
             };
+            // When these bytes were there to be sent: none of them starts before.
+            let arrived = Instant::now();
             for &byte in &buf[..n] {
                 frame.push(byte);
                 if byte != 0 {
@@ -226,10 +228,12 @@ impl Pass {
                     count += 1;
                 }
                 if let Some(baud) = self.config.baud {
-                    // The frame is on the line until its last bit is sent.
+                    // The frame is on the line from when it arrived (or the line came free)
+                    // until its last bit is sent; a late wake-up here is caught up on the next
+                    // frames, not added to them.
                     let on_line =
                         Duration::from_secs_f64(out.len() as f64 * 10.0 / f64::from(baud));
-                    line_free = line_free.max(Instant::now()) + on_line;
+                    line_free = line_free.max(arrived) + on_line;
                     if let Some(wait) = line_free.checked_duration_since(Instant::now()) {
                         std::thread::sleep(wait);
                     }
