@@ -104,7 +104,7 @@ fn stream(trajectory: &Trajectory, loaded: &Loaded, period: Duration, baud: u32)
     let plan = Setpoints::new(trajectory, period);
     let started = Instant::now();
     let streamed = {
-        let mut streamer = Streamer::new(&mut link, &plan, info.welcome.queue, 1.0);
+        let mut streamer = Streamer::new(&mut link, &plan, &info.welcome, 1.0);
         drive(&mut streamer, &mut port, &clock, &stop, &mut |_| {})
     };
     let elapsed = started.elapsed().as_secs_f64();

@@ -286,7 +286,7 @@ fn a_client_handshakes_and_streams_over_a_pty_and_the_simulator_follows() {
     let plan = setpoints(SHORT);
     let streamed = {
         let _guard = real_time();
-        let mut streamer = Streamer::new(&mut link, &plan, info.welcome.queue, 0.01);
+        let mut streamer = Streamer::new(&mut link, &plan, &info.welcome, 0.01);
         drive(&mut streamer, &mut port, &clock, &stop, &mut |_| {})
     };
     assert_eq!(streamed.failure, None);

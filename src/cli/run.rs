@@ -439,6 +439,12 @@ impl Report<'_> {
                 }
             }
             Some(_) => {}
+            None if ran.device.welcome.simulated => {
+                let _ = writeln!(
+                    text,
+                    "the link failed before the blocks could be read: `expect` is not evaluated"
+                );
+            }
             None => {
                 let _ = writeln!(
                     text,

@@ -129,7 +129,7 @@ pub fn run(
     let mut streamer = Streamer::new(
         &mut link,
         &setpoints,
-        device.welcome.queue,
+        &device.welcome,
         options.max_following_error,
     );
     let streamed = drive(

@@ -10,19 +10,21 @@ use super::Failure;
 use super::machine::{Machine, Step};
 use crate::link::{Link, Received};
 use crate::plan::trajectory::{EventKind, Trajectory};
-use crate::protocol::{Feedback, Message, Setpoint, State};
+use crate::protocol::{Feedback, Message, Setpoint, State, Welcome};
 use crate::robot::Joints;
 
 /// How far ahead of the device the host streams: the device's queue holds this much of the
 /// motion, which is how long a host stall can be without changing anything.
 pub const LEAD: Duration = Duration::from_millis(100);
 
-/// The link counts as lost after this many periods without a word from the device (but
-/// never less than [`MIN_SILENCE`]).
+/// The link counts as lost after this many periods without a word from the device, or the
+/// device's own watchdog time if that is longer (but never less than [`MIN_SILENCE`]): the
+/// host gives the device the patience the device gives the host. A desktop system can hold a
+/// process up for tens of milliseconds (seen here: 50 ms), which must not end a run that the
+/// device's queue rides out; lost and damaged frames, a device's fault and a port that hangs
+/// up are all found at once, by other means.
 pub const SILENT_PERIODS: u32 = 2;
-/// The shortest silence taken for a lost link: two periods of the default 20 ms. Shorter
-/// periods keep it, since a desktop system can hold a process up for tens of milliseconds
-/// (seen here: 27 ms at 500 Hz), far below the device's 100 ms watchdog.
+/// The shortest silence taken for a lost link.
 pub const MIN_SILENCE: Duration = Duration::from_millis(40);
 
 /// How long the device has to play the first setpoint once the stream opens: the prefill has
@@ -164,24 +166,25 @@ pub struct Streamer<'a> {
 }
 
 impl<'a> Streamer<'a> {
-    /// Streams `plan` on `link` to a device whose queue holds `capacity` setpoints; a
+    /// Streams `plan` on `link` to the device that sent `welcome` (its queue and watchdog); a
     /// following error above `max_following_error` (rad) stops the run.
     pub fn new(
         link: &'a mut Link,
         plan: &'a Setpoints,
-        capacity: u16,
+        welcome: &Welcome,
         max_following_error: f64,
     ) -> Streamer<'a> {
         let period = plan.period.max(Duration::from_micros(1));
         let wanted = LEAD.as_nanos().div_ceil(period.as_nanos()).max(1);
-        let capacity = u32::from(capacity).max(1);
+        let capacity = u32::from(welcome.queue).max(1);
+        let watchdog = Duration::from_millis(u64::from(welcome.watchdog_ms));
         let lead = (wanted.min(u128::from(capacity)) as u32).max(1);
         Streamer {
             link,
             plan,
             lead,
             capacity,
-            silence: (period * SILENT_PERIODS).max(MIN_SILENCE),
+            silence: (period * SILENT_PERIODS).max(watchdog).max(MIN_SILENCE),
             max_following_error,
             phase: Phase::Start,
             t0: Duration::ZERO,

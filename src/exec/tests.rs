@@ -107,7 +107,7 @@ fn stream(line: &dyn Fn(Duration) -> Line) -> (Streamed, Duration, Device, Setpo
     let mut link = Link::new();
     let (info, at) = connect(&mut device, &mut link);
     assert!(info.welcome.simulated && info.blocks.as_ref().is_some_and(|b| b.len() == 1));
-    let mut streamer = Streamer::new(&mut link, &plan, info.welcome.queue, 5f64.to_radians());
+    let mut streamer = Streamer::new(&mut link, &plan, &info.welcome, 5f64.to_radians());
     let (streamed, end) = run(&mut streamer, &mut device, at + MS, line);
     (streamed, end, device, plan)
 }
@@ -201,7 +201,7 @@ fn a_stall_past_the_lead_is_caught_by_the_device_and_reported() {
 }
 
 #[test]
-fn lost_feedback_and_silence_are_found_within_two_periods() {
+fn lost_feedback_is_found_within_two_periods_and_silence_after_the_watchdog_time() {
     let from = 2000 * MS;
     // One period's feedback lost: the next frame shows the gap.
     let (lost, at, device, plan) = stream(&|t| {
@@ -241,10 +241,13 @@ fn lost_feedback_and_silence_are_found_within_two_periods() {
         "{:?}",
         silent.failure
     );
+    // Silence counts after the device's watchdog time (100 ms), longer than two periods: the
+    // last feedback was heard at most a period before `from`.
     let silence = found(&silent).expect("found");
+    assert!(silence <= from + 102 * MS, "found at {silence:?}");
     assert!(
-        silence <= from + 2 * plan.period + MS,
-        "found at {silence:?}"
+        silence >= from + 60 * MS,
+        "not before the device's patience: {silence:?}"
     );
 }
 
@@ -286,7 +289,7 @@ fn an_interrupt_stops_the_arm_at_once() {
     let (mut device, plan) = fixtures();
     let mut link = Link::new();
     let (info, at) = connect(&mut device, &mut link);
-    let mut streamer = Streamer::new(&mut link, &plan, info.welcome.queue, 1.0);
+    let mut streamer = Streamer::new(&mut link, &plan, &info.welcome, 1.0);
     let mut now = at + MS;
     let mut to_host = Vec::new();
     while now < at + 1000 * MS {
