@@ -198,12 +198,14 @@ fn main() {
         let period = Duration::from_micros(period_us);
         let f = stream(trajectory, &short, period, baud);
         println!(
-            "  {:>6.1} Hz at {baud:>9} baud: {:>4} of {:>4} applied, {} lost, device p99 {:.3} ms, {}",
+            "  {:>6.1} Hz at {baud:>9} baud: {:>4} of {:>4} applied, {} lost, device p99 {:.3} ms, \
+             host latest {:.1} ms, {}",
             1e6 / period_us as f64,
             f.applied,
             f.setpoints,
             f.lost,
             f.device_late.1,
+            f.host_late.2,
             f.failure.as_deref().unwrap_or("no fault")
         );
     }
