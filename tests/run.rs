@@ -56,16 +56,16 @@ struct Sim {
 }
 
 impl Sim {
-    /// With the scene of the script at `scene`.
+    /// With the scene of the script at `scene`, at the zero position.
     fn new(scene: &str) -> Sim {
+        Sim::at(scene, Joints::zeros())
+    }
+
+    /// With the scene of the script at `scene`, at `joints`.
+    fn at(scene: &str, joints: Joints) -> Sim {
         let robot = Robot::zju1();
         let loaded = load(Path::new(scene), &Fs, &robot).expect("the scene");
-        let device = Device::new(
-            &robot,
-            &loaded.mission.scene,
-            Joints::zeros(),
-            Config::default(),
-        );
+        let device = Device::new(&robot, &loaded.mission.scene, joints, Config::default());
         let events = Arc::new(Mutex::new(Vec::new()));
         let log = Arc::clone(&events);
         let on_event = Box::new(move |e: &Event| {
@@ -710,6 +710,78 @@ fn a_collision_the_script_does_not_know_of_halts_the_arm_at_its_line() {
         "{}",
         stderr(&f.out)
     );
+}
+
+#[test]
+fn a_run_starts_from_where_the_arm_is_and_says_so() {
+    let _guard = real_time();
+    let start = Joints::from([10.0, 20.0, 30.0, 0.0, 20.0, 0.0].map(f64::to_radians));
+    let sim = Sim::at(SHORT, start);
+    let log = temp("from-elsewhere.csv");
+    let out = arm(&["run", SHORT, "--port", &sim.path(), "--json", "--log", &log]);
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    let v = json(&out);
+    let why = v["replanned"].as_str().unwrap_or("");
+    assert!(why.contains("the arm is at j(10, 20, 30, 0, 20, 0)"), "{v}");
+    let rows = log_rows(&log);
+    assert!((0..6).all(|j| (rows[0].1[j] - [10.0, 20.0, 30.0, 0.0, 20.0, 0.0][j]).abs() < 1e-9));
+    let (device, events) = sim.stop();
+    assert!(halted(&events).is_none());
+    // It took the block as the script says, from where it really started.
+    assert!(device.world().held.is_some());
+}
+
+#[test]
+fn a_state_the_script_cannot_start_from_moves_nothing() {
+    // b1 stands 40 mm higher on the simulator: checked from there, the first motion collides.
+    let sim = Sim::new("tests/fixtures/run_short_moved_block.arm");
+    let out = arm(&["run", SHORT, "--port", &sim.path()]);
+    assert_eq!(code(&out), 1, "{}", stderr(&out));
+    let message = stderr(&out);
+    assert!(
+        message.contains("block `b1` is at (300.0, 60.0, 40.0) mm"),
+        "{message}"
+    );
+    assert!(message.contains("nothing was moved"), "{message}");
+    assert!(String::from_utf8_lossy(&out.stdout).contains("arm::collision"));
+    let (device, events) = sim.stop();
+    assert!(
+        !events
+            .iter()
+            .any(|(_, e)| matches!(e, Event::Streaming { .. })),
+        "{events:?}"
+    );
+    assert_eq!(device.joints(), Joints::zeros());
+}
+
+#[test]
+fn an_expect_the_world_does_not_meet_after_the_run_fails_it() {
+    let _guard = real_time();
+    // A shelf the script does not know of: the block it lets go lands 20 mm higher.
+    let sim = Sim::new("tests/fixtures/run_drop_onto_a_shelf.arm");
+    let script = "tests/fixtures/run_drop_in_the_air.arm";
+    let out = arm(&["run", script, "--port", &sim.path(), "--json"]);
+    assert_eq!(code(&out), 1, "{}", stderr(&out));
+    let v = json(&out);
+    assert_eq!(
+        v["faults"],
+        serde_json::json!([]),
+        "the motion itself went well"
+    );
+    assert_eq!(v["frames_acked"], v["setpoints"]);
+    let expect = &v["expects"][0];
+    assert_eq!(
+        (expect["line"].as_u64(), &expect["ok"]),
+        (Some(13), &serde_json::json!(false))
+    );
+    let detail = expect["detail"].as_str().unwrap_or("");
+    assert!(
+        detail.contains("20.0 mm from p(200, 200, 0, 0, 0, -90)"),
+        "{detail}"
+    );
+    let z = v["blocks"]["b1"]["position_mm"][2].as_f64().expect("z");
+    assert!((z - 20.0).abs() < 1e-6, "{z}");
+    drop(sim);
 }
 
 fn signal(child: &Child, name: &str) {
