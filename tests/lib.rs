@@ -19,6 +19,7 @@ mod corpus;
 mod euler;
 mod kinematics;
 mod language;
+mod link_input;
 mod plan;
 mod robustness;
 mod run;

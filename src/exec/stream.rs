@@ -312,11 +312,20 @@ impl<'a> Streamer<'a> {
                     suction: this.then_some(f.suction),
                 });
                 if this {
-                    let error = (measured - commanded).amax();
-                    self.result.max_following_error = self.result.max_following_error.max(error);
-                    if error > self.max_following_error {
-                        let joint = (measured - commanded).iamax();
-                        return Some((Failure::Following { joint, error }, Some(k)));
+                    // A joint that is not a number is as far from where it was sent as can be.
+                    let error = (measured - commanded)
+                        .map(|e| if e.is_finite() { e } else { f64::INFINITY });
+                    let joint = error.iamax();
+                    let worst = error[joint].abs();
+                    self.result.max_following_error = self.result.max_following_error.max(worst);
+                    if worst > self.max_following_error {
+                        return Some((
+                            Failure::Following {
+                                joint,
+                                error: worst,
+                            },
+                            Some(k),
+                        ));
                     }
                 }
             }
