@@ -237,7 +237,7 @@ fn main() {
             &clock,
             &stop,
             &options,
-            &mut |_, _| {},
+            &mut |_| {},
         );
         let ok = matches!(&ran, Run::Ran(r) if r.ok());
         times.push(started.elapsed().as_secs_f64());

@@ -18,7 +18,7 @@ use crate::verify::{Report, verify};
 use crate::world::{World, expect};
 
 /// Everything known about a mission after checking it.
-#[derive(Debug)]
+#[derive(Clone, Debug)]
 pub struct Outcome {
     /// Every finding of every stage.
     pub diagnostics: Diagnostics,

@@ -298,6 +298,8 @@ fn start_state(text: &str, robot: &Robot) -> Result<Joints, Failure> {
             "expected joints such as \"j(0, 30, 60, 0, -30, 0)\", found {}",
             other.kind()
         ))),
-        Err(message) => Err(fail(message)),
+        Err(message) => Err(fail(format!(
+            "{message}; write joints as \"j(q1, q2, q3, q4, q5, q6)\" in degrees"
+        ))),
     }
 }

@@ -77,7 +77,7 @@ impl Drop for Progress {
 fn draw(shared: &Mutex<Shared>, total: f64, visible: bool) {
     let bar = if visible {
         let bar = ProgressBar::new((total * 1000.0).round().max(1.0) as u64);
-        if let Ok(style) = ProgressStyle::with_template("{bar:30.cyan/blue} {wide_msg}") {
+        if let Ok(style) = ProgressStyle::with_template("{bar:20.cyan/blue} {wide_msg}") {
             bar.set_style(style.progress_chars("=> "));
         }
         bar

@@ -1,10 +1,11 @@
 //! `arm run FILE`: check the script, connect to the arm (or start the built-in simulator on a
-//! pseudo-terminal), stream the plan, and say how it went.
+//! pseudo-terminal), stream the plan, and say how it went, as it goes.
 
-use std::cell::Cell;
+use std::cell::{Cell, RefCell};
 use std::fmt::Write as _;
+use std::fs::File;
 use std::io::{BufWriter, IsTerminal, Write as _};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
@@ -14,18 +15,21 @@ use serde_json::json;
 
 use super::Failure;
 use super::check::clearance_words;
-use super::output::{plural, print, print_json, stdout_style};
-use super::progress::Progress;
+use super::output::{compact, plural, print, print_json, stdout_style, tidy};
+use super::progress::Progress as Bar;
 use crate::clock::Clock;
 use crate::diagnostic::Diagnostic;
 use crate::diagnostic::render::{render, to_json};
-use crate::exec::run::{Options, Ran, Run, run as run_on};
+use crate::exec::Failure as RunFailure;
+use crate::exec::connect::DeviceInfo;
+use crate::exec::run::{Options, Progress, Ran, Run, run as run_on};
 use crate::exec::stream::{Setpoints, Streamed};
 use crate::lang::Loaded;
 use crate::lang::units::Dim;
 use crate::lang::value::Value;
 use crate::link::port::Serial;
 use crate::pipeline::{self, Outcome};
+use crate::protocol::FaultKind;
 use crate::robot::{DOF, Joints, Robot};
 use crate::sim::{Config, Device, Running};
 use crate::state::ArmState;
@@ -35,7 +39,7 @@ const EXIT_CODES: &str = "Exit codes:
   0  done: the plan ran to its end and every `expect` holds
   1  the script failed its check (nothing was sent), an `expect` does not hold, the arm
      halted on a limit or a collision, the following error grew too large, or Ctrl-C
-  2  usage: a bad argument or an unreadable file
+  2  usage: a bad argument, a script that cannot be read, a log that cannot be written
   3  the link failed: the port could not be opened, the handshake failed, or the link was
      lost mid-run (silence, lost or damaged frames, the device's watchdog or queue)";
 
@@ -51,10 +55,12 @@ pub(crate) struct RunArgs {
     #[arg(long, value_name = "PATH")]
     port: Option<String>,
     /// Serial speed, bits per second (a pseudo-terminal takes any).
-    #[arg(long, value_name = "N", default_value_t = 115_200)]
+    #[arg(long, value_name = "N", default_value_t = 115_200,
+          value_parser = clap::value_parser!(u32).range(1..))]
     baud: u32,
-    /// The control period: one setpoint is sent every period.
-    #[arg(long, value_name = "DURATION", default_value = "20ms", value_parser = period)]
+    /// The control period: one setpoint is sent every period, 1ms to 100ms.
+    #[arg(long, value_name = "DURATION", default_value = "20ms", value_parser = period,
+          allow_hyphen_values = true)]
     period: Duration,
     /// Run the built-in simulator on simulated time, as fast as the link allows.
     #[arg(long, conflicts_with = "port")]
@@ -80,10 +86,8 @@ fn period(text: &str) -> Result<Duration, String> {
         _ => return Err("a duration such as `20ms` or `0.02s`".to_string()),
     };
     let (low, high) = PERIODS;
-    if value.is_finite()
-        && value >= low.as_secs_f64() - 1e-12
-        && value <= high.as_secs_f64() + 1e-12
-    {
+    let inside = value >= low.as_secs_f64() - 1e-12 && value <= high.as_secs_f64() + 1e-12;
+    if value.is_finite() && inside {
         Ok(Duration::from_secs_f64(value))
     } else {
         Err(format!(
@@ -99,6 +103,11 @@ fn positive(text: &str) -> Result<f64, String> {
         v if v > 0.0 => Ok(v),
         _ => Err("must be above 0".to_string()),
     }
+}
+
+/// `20 ms`, `2.5 ms`.
+fn ms(d: Duration) -> String {
+    format!("{} ms", compact(d.as_secs_f64() * 1e3, 3))
 }
 
 pub(crate) fn run(args: &RunArgs) -> Result<(), Failure> {
@@ -117,12 +126,16 @@ pub(crate) fn run(args: &RunArgs) -> Result<(), Failure> {
         args,
         loaded: &loaded,
         logged: Cell::new(0),
+        log: RefCell::new(None),
+        place: RefCell::new(String::new()),
     };
     if !checked.ok() {
         // Nothing is sent: no port is even opened.
         report.refused(None, &checked)?;
         return Err(Failure::Negative);
     }
+    // The log opens before anything moves: one that cannot be written stops the run here.
+    report.open_log()?;
     if !args.json {
         print(&report.check_summary(&checked))?;
     }
@@ -131,12 +144,28 @@ pub(crate) fn run(args: &RunArgs) -> Result<(), Failure> {
     } else {
         Clock::wall()
     };
-    let (simulator, mut port, path) = connect(args, &robot, &loaded, &clock).inspect_err(|_| {
-        report.write_empty_log();
-    })?;
+    let (simulator, mut port) = match connect(args, &robot, &loaded, &clock) {
+        Ok(link) => link,
+        Err((what, why)) => {
+            report.end_log(None);
+            report.failed_json(&format!("cannot open {what}: {why}"), &checked)?;
+            eprintln!("error: cannot open {what}: {why}");
+            if args.port.is_some() {
+                eprintln!(
+                    "help: is the arm plugged in, and is this its port? Leave out --port to run \
+                     on the built-in simulator"
+                );
+            }
+            return Err(Failure::Link);
+        }
+    };
+    *report.place.borrow_mut() = match &simulator {
+        Some(s) => format!("the built-in simulator ({})", s.path),
+        None => args.port.clone().unwrap_or_default(),
+    };
     let interrupt = Arc::new(AtomicBool::new(false));
     let flag = Arc::clone(&interrupt);
-    // Ctrl-C stops the arm: the loops see the flag and send stop at once.
+    // Ctrl-C (and SIGTERM, SIGHUP) stops the arm: the loops see the flag and send stop at once.
     let _ = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst));
     let options = Options {
         period: args.period,
@@ -144,14 +173,13 @@ pub(crate) fn run(args: &RunArgs) -> Result<(), Failure> {
     };
     let total =
         (checked.trajectory.as_ref()).map_or(0.0, crate::plan::trajectory::Trajectory::duration);
-    let terminal = !args.json && std::io::stderr().is_terminal();
-    let progress = Progress::start(total, terminal);
+    let bar = Bar::start(total, !args.json && std::io::stderr().is_terminal());
     let outcome = {
-        let mut on_progress = |s: &Streamed, plan: &Setpoints| report.progress(&progress, s, plan);
+        let mut on_progress = |p: Progress<'_>| report.progress(&bar, &p);
         run_on(
             &loaded.mission,
             &robot,
-            checked,
+            checked.clone(),
             &mut port,
             &clock,
             &interrupt,
@@ -159,67 +187,35 @@ pub(crate) fn run(args: &RunArgs) -> Result<(), Failure> {
             &mut on_progress,
         )
     };
-    progress.finish();
+    bar.finish();
     drop(port);
     drop(simulator);
-    let where_ = if args.port.is_some() {
-        path.clone()
-    } else {
-        format!("the built-in simulator ({path})")
-    };
-    match outcome {
-        Run::NoSession(failure) => {
-            report.write_empty_log();
-            report.failed_json(&failure.describe())?;
-            eprintln!("error: {where_}: {}", failure.describe());
-            Err(if failure.is_link() {
-                Failure::Link
-            } else {
-                Failure::Negative
-            })
-        }
-        Run::Refused { reason, outcome } => {
-            report.write_empty_log();
-            eprintln!("error: {reason}: nothing was moved");
-            match outcome {
-                Some(outcome) => report.refused(Some(&reason), outcome.as_ref())?,
-                None => report.failed_json(&reason)?,
-            }
-            Err(Failure::Negative)
-        }
-        Run::Ran(ran) => report.ran(&ran, &where_),
-    }
+    report.end(outcome, &checked)
 }
 
 /// The port to the arm, or to the built-in simulator started on a pseudo-terminal of its own
-/// when no `--port` is given (kept running while the returned handle lives): the simulator,
-/// the port, and its path.
+/// when no `--port` is given (kept running while the returned handle lives); or what could not
+/// be opened, and why.
 fn connect(
     args: &RunArgs,
     robot: &Robot,
     loaded: &Loaded,
     clock: &Clock,
-) -> Result<(Option<Running>, Serial, String), Failure> {
+) -> Result<(Option<Running>, Serial), (String, String)> {
     let simulator = if args.port.is_some() {
         None
     } else {
         let scene = &loaded.mission.scene;
         let device = Device::new(robot, scene, Joints::zeros(), Config::default());
         let running = Running::start(device, clock.clone(), Box::new(|_| {}))
-            .map_err(|e| link_error("the built-in simulator", &e.to_string()))?;
+            .map_err(|e| ("the built-in simulator".to_string(), e.to_string()))?;
         Some(running)
     };
     let path = (args.port.clone())
         .or_else(|| simulator.as_ref().map(|s| s.path.clone()))
         .unwrap_or_default();
-    let port = Serial::open(&path, args.baud).map_err(|e| link_error(&path, &e.to_string()))?;
-    Ok((simulator, port, path))
-}
-
-/// Says that the link could not be made (exit 3).
-fn link_error(what: &str, why: &str) -> Failure {
-    eprintln!("error: cannot open {what}: {why}");
-    Failure::Link
+    let port = Serial::open(&path, args.baud).map_err(|e| (path.clone(), e.to_string()))?;
+    Ok((simulator, port))
 }
 
 /// What is printed, for one run.
@@ -228,6 +224,10 @@ struct Report<'a> {
     loaded: &'a Loaded,
     /// The `log` texts printed so far.
     logged: Cell<usize>,
+    /// The `--log` file, open from before the run.
+    log: RefCell<Option<BufWriter<File>>>,
+    /// What the run is connected to, in words.
+    place: RefCell<String>,
 }
 
 /// Where a setpoint is in the script.
@@ -238,8 +238,8 @@ struct Place {
     line: usize,
     /// The statement's first line.
     statement: String,
-    /// The outermost call it came through, `file:line`, if any.
-    called_from: Option<String>,
+    /// The outermost call it came through, `file:line`, and its line, if any.
+    called_from: Option<(String, usize)>,
 }
 
 impl Report<'_> {
@@ -247,25 +247,31 @@ impl Report<'_> {
         self.args.file.display().to_string()
     }
 
-    /// The summary line of the check, as `arm check` prints it.
-    fn check_summary(&self, checked: &Outcome) -> String {
-        let mut text = render_all(checked, self.loaded);
+    /// `scripts/x.arm: ok, 18 motions, 31.51 s, min clearance ...`, as `arm check` says it.
+    fn summary_line(&self, outcome: &Outcome, verdict: &str) -> String {
         let motions = self.loaded.mission.motion_count();
-        let warnings = checked.diagnostics.warning_count();
-        let _ = write!(text, "{}: ok, {}", self.file(), plural(motions, "motion"));
+        let warnings = outcome.diagnostics.warning_count();
+        let mut text = format!("{}: {verdict}, {}", self.file(), plural(motions, "motion"));
         if warnings > 0 {
             let _ = write!(text, ", {}", plural(warnings, "warning"));
         }
-        if let Some(t) = &checked.trajectory {
+        if let Some(t) = &outcome.trajectory {
             let _ = write!(text, ", {:.2} s", t.duration());
         }
-        if let Some(c) = checked
+        if let Some(c) = outcome
             .report
             .as_ref()
             .and_then(|r| r.min_clearance.as_ref())
         {
             let _ = write!(text, ", {}", clearance_words(c));
         }
+        text
+    }
+
+    /// The findings of the check and its summary line.
+    fn check_summary(&self, checked: &Outcome) -> String {
+        let mut text = render_all(checked, self.loaded);
+        text.push_str(&self.summary_line(checked, "ok"));
         text.push('\n');
         text
     }
@@ -281,50 +287,142 @@ impl Report<'_> {
             ),
         };
         if self.args.json {
-            let diagnostics: Vec<serde_json::Value> = (outcome.diagnostics.sorted().into_iter())
-                .map(|d| serde_json::to_value(to_json(d, &self.loaded.sources)).unwrap_or_default())
-                .collect();
-            let mut value = failed_value(&why);
-            value["diagnostics"] = json!(diagnostics);
-            return print_json(&value);
+            return print_json(&failed_value(&why, &self.diagnostics(outcome)));
         }
         let mut text = render_all(outcome, self.loaded);
         let _ = writeln!(text, "{}: {why}", self.file());
         print(&text)
     }
 
-    fn failed_json(&self, why: &str) -> Result<(), Failure> {
+    /// Every finding of `outcome`, as JSON.
+    fn diagnostics(&self, outcome: &Outcome) -> serde_json::Value {
+        let list: Vec<serde_json::Value> = (outcome.diagnostics.sorted().into_iter())
+            .map(|d| serde_json::to_value(to_json(d, &self.loaded.sources)).unwrap_or_default())
+            .collect();
+        json!(list)
+    }
+
+    fn failed_json(&self, why: &str, outcome: &Outcome) -> Result<(), Failure> {
         if self.args.json {
-            print_json(&failed_value(why))
+            print_json(&failed_value(why, &self.diagnostics(outcome)))
         } else {
             Ok(())
         }
     }
 
-    /// The stream so far: the progress bar moved on, and the `log` texts reached printed.
-    fn progress(&self, progress: &Progress, s: &Streamed, plan: &Setpoints) {
+    /// Opens the `--log` file, before anything moves.
+    fn open_log(&self) -> Result<(), Failure> {
+        let Some(path) = &self.args.log else {
+            return Ok(());
+        };
+        match File::create(path) {
+            Ok(file) => {
+                *self.log.borrow_mut() = Some(BufWriter::new(file));
+                Ok(())
+            }
+            Err(e) => {
+                let why = if e.kind() == std::io::ErrorKind::NotFound {
+                    "its folder does not exist".to_string()
+                } else {
+                    super::io_reason(&e)
+                };
+                eprintln!(
+                    "error: cannot write the log {}: {why}; nothing was sent",
+                    path.display()
+                );
+                Err(Failure::Usage)
+            }
+        }
+    }
+
+    /// Writes the log: a row per setpoint applied (none when nothing ran), then closes it.
+    fn end_log(&self, ran: Option<&Ran>) {
+        let Some(mut out) = self.log.borrow_mut().take() else {
+            return;
+        };
+        let written = write_log(&mut out, ran, self).and_then(|()| out.flush());
+        if let (Err(e), Some(path)) = (written, &self.args.log) {
+            eprintln!(
+                "error: cannot write the log {}: {}",
+                path.display(),
+                super::io_reason(&e)
+            );
+        }
+    }
+
+    /// How the run goes, as it goes: printed above the progress bar.
+    fn progress(&self, bar: &Bar, p: &Progress<'_>) {
+        if self.args.json {
+            return;
+        }
+        match p {
+            Progress::Connected(info) => bar.line(self.connected(info)),
+            Progress::Replanned { why, outcome } => {
+                let mut text =
+                    format!("{why}: the script was checked and planned again from there");
+                if why.contains("block `") {
+                    text.push_str(
+                        "\n(positions such as `top(b1)` are where the script's scene declares the \
+                         blocks; a simulator keeps its world between runs: restart `arm sim` for \
+                         the scene as declared)",
+                    );
+                }
+                let findings = render_all(outcome, self.loaded);
+                if !findings.is_empty() {
+                    text.push('\n');
+                    text.push_str(findings.trim_end());
+                }
+                text.push('\n');
+                text.push_str(&self.summary_line(outcome, "ok from there"));
+                bar.line(text);
+            }
+            Progress::Streaming {
+                setpoints,
+                streamed,
+            } => self.streaming(bar, streamed, setpoints),
+        }
+    }
+
+    /// `connected to the built-in simulator (/dev/pts/3): protocol v1, queue 64, ...`.
+    fn connected(&self, info: &DeviceInfo) -> String {
+        let w = &info.welcome;
+        let place = self.place.borrow();
+        let what = if w.simulated && self.args.port.is_some() {
+            format!("the simulator on {place}")
+        } else {
+            place.clone()
+        };
+        format!(
+            "connected to {what}: protocol v{}, queue {}, watchdog {} ms",
+            w.version, w.queue, w.watchdog_ms
+        )
+    }
+
+    /// The bar moved on, and the `log` texts reached printed.
+    fn streaming(&self, bar: &Bar, s: &Streamed, plan: &Setpoints) {
         let Some(last) = s.applied.last() else {
             return;
         };
-        if !self.args.json {
-            let reached = plan.logs.iter().skip(self.logged.get());
-            for (index, text) in reached.take_while(|(index, _)| *index <= last.index) {
-                let t = plan.time(*index).as_secs_f64();
-                progress.line(format!("log at t = {t:.2} s: {text}"));
-                self.logged.set(self.logged.get() + 1);
-            }
+        let reached = plan.logs.iter().skip(self.logged.get());
+        for (index, text) in reached.take_while(|(index, _)| *index <= last.index) {
+            let t = plan.time(*index).as_secs_f64();
+            bar.line(format!("log at t = {t:.2} s: {text}"));
+            self.logged.set(self.logged.get() + 1);
         }
         let t = plan.time(last.index);
         let total = plan.time(plan.setpoints.len().saturating_sub(1) as u32);
         let statement = self.place(plan, last.index).map_or_else(String::new, |p| {
-            format!("  line {}: {}", p.line, p.statement)
+            let called = p
+                .called_from
+                .map_or_else(String::new, |(_, line)| format!(" (from line {line})"));
+            format!("  line {}{called}: {}", p.line, p.statement)
         });
         let message = format!(
             "{:.1} / {:.1} s{statement}",
             t.as_secs_f64(),
             total.as_secs_f64()
         );
-        progress.update(t.as_millis() as u64, message);
+        bar.update(t.as_millis() as u64, message);
     }
 
     /// The statement setpoint `index` of `plan` comes from.
@@ -338,7 +436,7 @@ impl Report<'_> {
         let statement = statement.lines().next().unwrap_or("").trim().to_string();
         let called_from = instruction.calls.first().map(|c| {
             let l = sources.location(*c);
-            format!("{}:{}", l.file, l.line)
+            (format!("{}:{}", l.file, l.line), l.line)
         });
         Some(Place {
             at: format!("{}:{}", at.file, at.line),
@@ -348,7 +446,7 @@ impl Report<'_> {
         })
     }
 
-    /// `t = 2.140 s, at scripts/x.arm:8 (`moveL top(b1)`, called from scripts/x.arm:26)`.
+    /// `at t = 2.140 s, at scripts/x.arm:8 (`moveL top(b1)`, called from scripts/x.arm:26)`.
     fn when_and_where(&self, ran: &Ran, index: Option<u32>) -> String {
         let Some(index) = index else {
             return "before the first setpoint".to_string();
@@ -358,33 +456,64 @@ impl Report<'_> {
             Some(p) => {
                 let called = p
                     .called_from
-                    .map_or_else(String::new, |c| format!(", called from {c}"));
+                    .map_or_else(String::new, |(c, _)| format!(", called from {c}"));
                 format!("at t = {t:.3} s, at {} (`{}`{called})", p.at, p.statement)
             }
             None => format!("at t = {t:.3} s"),
         }
     }
 
-    /// The run's outcome: text or JSON, the log, and the exit code.
-    fn ran(&self, ran: &Ran, where_: &str) -> Result<(), Failure> {
-        if let Some(path) = &self.args.log {
-            if let Err(e) = write_log(path, ran, self) {
+    /// How the run ended: the log, what is printed, and the exit code.
+    fn end(&self, outcome: Run, checked: &Outcome) -> Result<(), Failure> {
+        match outcome {
+            Run::NoSession(failure) => {
+                self.end_log(None);
+                let where_ = self.place.borrow().clone();
+                self.failed_json(&failure.describe(), checked)?;
+                eprintln!("error: {where_}: {}", failure.describe());
                 eprintln!(
-                    "error: cannot write {}: {}",
-                    path.display(),
-                    super::io_reason(&e)
+                    "help: is the arm on, and is --baud its rate? For the simulator: is `arm sim \
+                     --pty` running, and is this the path it printed?"
                 );
+                Err(if failure.is_link() {
+                    Failure::Link
+                } else {
+                    Failure::Negative
+                })
+            }
+            Run::Refused { reason, outcome } => {
+                self.end_log(None);
+                eprintln!("error: {reason}: nothing was moved");
+                match outcome {
+                    Some(outcome) => self.refused(Some(&reason), outcome.as_ref())?,
+                    None => self.failed_json(&reason, checked)?,
+                }
+                Err(Failure::Negative)
+            }
+            Run::Ran(ran) => {
+                self.end_log(Some(&ran));
+                self.ran(&ran)
             }
         }
+    }
+
+    /// The run's outcome: text or JSON, and the exit code.
+    fn ran(&self, ran: &Ran) -> Result<(), Failure> {
         let failure = ran.streamed.failure.as_ref();
-        let fault = failure.map(|(f, index)| (f, self.when_and_where(ran, *index)));
-        if let Some((f, when)) = &fault {
-            eprintln!("error: {}, {when}", f.describe());
+        if let Some((f, index)) = failure {
+            eprintln!(
+                "error: {}, {}",
+                f.describe(),
+                self.when_and_where(ran, *index)
+            );
+            if let Some(help) = help_for(f, ran.device.welcome.simulated) {
+                eprintln!("help: {help}");
+            }
         }
         if self.args.json {
-            print_json(&self.json(ran, where_, fault.as_ref().map(|(f, w)| (*f, w.as_str()))))?;
+            print_json(&self.json(ran))?;
         } else {
-            print(&self.text(ran, where_))?;
+            print(&self.text(ran))?;
         }
         match failure {
             Some((f, _)) if f.is_link() => Err(Failure::Link),
@@ -393,34 +522,39 @@ impl Report<'_> {
         }
     }
 
-    fn text(&self, ran: &Ran, where_: &str) -> String {
+    fn text(&self, ran: &Ran) -> String {
         let mut text = String::new();
-        let w = &ran.device.welcome;
-        let _ = writeln!(
-            text,
-            "connected to {where_}: protocol v{}, queue {}, watchdog {} ms",
-            w.version, w.queue, w.watchdog_ms
-        );
-        if let Some(why) = &ran.replanned {
-            let _ = writeln!(
-                text,
-                "{why}: the script was checked and planned again from there"
-            );
-        }
         let s = &ran.streamed;
         let total = ran.setpoints.setpoints.len();
-        let verdict = if s.failure.is_some() {
-            "stopped"
+        let period = ran.setpoints.period;
+        let moved = s
+            .applied
+            .last()
+            .map_or(Duration::ZERO, |a| period * a.index);
+        let planned = period * total.saturating_sub(1) as u32;
+        let simulated = if self.args.fast {
+            "; simulated time"
         } else {
-            "done"
+            ""
+        };
+        let how_far = if s.failure.is_some() {
+            format!(
+                "stopped: {} of {total} setpoints applied, {:.2} s of {:.2} s",
+                s.applied.len(),
+                moved.as_secs_f64(),
+                planned.as_secs_f64()
+            )
+        } else {
+            format!(
+                "done: {} of {total} setpoints applied, {:.2} s of motion",
+                s.applied.len(),
+                moved.as_secs_f64()
+            )
         };
         let _ = writeln!(
             text,
-            "{verdict}: {} of {total} setpoints applied in {:.2} s (every {} ms), max following \
-             error {:.3} deg",
-            s.applied.len(),
-            s.duration.as_secs_f64(),
-            ran.setpoints.period.as_millis(),
+            "{how_far} (every {}{simulated}), max following error {:.3} deg",
+            ms(period),
             s.max_following_error.to_degrees()
         );
         match &ran.blocks {
@@ -440,19 +574,22 @@ impl Report<'_> {
             }
             Some(_) => {}
             None if ran.device.welcome.simulated => {
-                let _ = writeln!(
-                    text,
-                    "the link failed before the blocks could be read: `expect` is not evaluated"
-                );
+                let _ = writeln!(text, "the link failed before the blocks could be read");
             }
             None => {
-                let _ = writeln!(
-                    text,
-                    "the arm does not report where the blocks are: `expect` is not evaluated"
-                );
+                let _ = writeln!(text, "the arm does not report where the blocks are");
             }
         }
-        for (e, v) in self.loaded.mission.scene.expects.iter().zip(&ran.expects) {
+        let expects = &self.loaded.mission.scene.expects;
+        if ran.expects.is_empty() && !expects.is_empty() {
+            let why = if s.failure.is_some() {
+                "the run stopped before its end"
+            } else {
+                "the blocks are not known"
+            };
+            let _ = writeln!(text, "{why}: `expect` is not evaluated");
+        }
+        for (e, v) in expects.iter().zip(&ran.expects) {
             let line = self.loaded.sources.location(e.span).line;
             let met = if v.ok { "met" } else { "NOT met" };
             let _ = writeln!(
@@ -464,20 +601,16 @@ impl Report<'_> {
         text
     }
 
-    fn json(
-        &self,
-        ran: &Ran,
-        where_: &str,
-        fault: Option<(&crate::exec::Failure, &str)>,
-    ) -> serde_json::Value {
+    fn json(&self, ran: &Ran) -> serde_json::Value {
         let s = &ran.streamed;
+        let round = |v: f64| tidy((v * 1e6).round() / 1e6, 6);
         let blocks: serde_json::Map<String, serde_json::Value> = (ran.blocks.iter().flatten())
             .map(|b| {
                 (
                     b.name.to_string(),
                     json!({
-                        "position_mm": b.position,
-                        "yaw_deg": b.yaw.to_degrees(),
+                        "position_mm": b.position.map(round),
+                        "yaw_deg": round(b.yaw.to_degrees()),
                         "held": b.held,
                     }),
                 )
@@ -493,9 +626,8 @@ impl Report<'_> {
                 })
             })
             .collect();
-        let faults: Vec<String> = fault
-            .iter()
-            .map(|(f, when)| format!("{}, {when}", f.describe()))
+        let faults: Vec<String> = (s.failure.iter())
+            .map(|(f, index)| format!("{}, {}", f.describe(), self.when_and_where(ran, *index)))
             .collect();
         let fault_detail = s.failure.as_ref().map(|(f, index)| {
             let place = index.and_then(|i| self.place(&ran.setpoints, i));
@@ -503,59 +635,78 @@ impl Report<'_> {
                 "what": f.describe(),
                 "link": f.is_link(),
                 "t_s": index.map(|i| ran.setpoints.time(i).as_secs_f64()),
+                "found_s": s.found_at.map(|d| d.as_secs_f64()),
                 "setpoint": index,
                 "line": place.as_ref().map(|p| p.line),
                 "statement": place.as_ref().map(|p| p.statement.clone()),
             })
         });
-        let lateness: Vec<f64> = s
-            .send_lateness
-            .iter()
+        let lateness: Vec<f64> = (s.send_lateness.iter())
             .map(|d| d.as_secs_f64() * 1e3)
             .collect();
-        let frames_acked = s.applied.len();
+        let reached = |index: u32| s.applied.last().is_some_and(|a| a.index >= index);
+        let logs: Vec<serde_json::Value> = (ran.setpoints.logs.iter())
+            .filter(|(index, _)| reached(*index))
+            .map(|(index, text)| json!({"t_s": ran.setpoints.time(*index).as_secs_f64(), "text": text}))
+            .collect();
         json!({
             "ok": ran.ok(),
-            "duration_s": s.duration.as_secs_f64(),
+            "duration_s": round(s.duration.as_secs_f64()),
             "frames_sent": s.sent,
-            "frames_acked": frames_acked,
+            "frames_acked": s.applied.len(),
             "max_following_error_deg": s.max_following_error.to_degrees(),
             "faults": faults,
             "blocks": blocks,
             "expects": expects,
-            "device": where_,
+            "device": *self.place.borrow(),
             "simulated": ran.device.welcome.simulated,
             "period_s": ran.setpoints.period.as_secs_f64(),
             "setpoints": ran.setpoints.setpoints.len(),
             "replanned": ran.replanned,
             "fault": fault_detail,
             "min_queue": s.min_queue,
-            "logs": (ran.setpoints.logs.iter())
-                .filter(|(index, _)| s.applied.last().is_some_and(|a| a.index >= *index))
-                .map(|(index, text)| json!({"t_s": ran.setpoints.time(*index).as_secs_f64(), "text": text}))
-                .collect::<Vec<_>>(),
             "send_lateness_ms": percentiles(&lateness),
+            "logs": logs,
+            "diagnostics": self.diagnostics(&ran.outcome),
         })
     }
+}
 
-    /// A log with only its header: nothing ran, and an old log must not pass for this run's.
-    fn write_empty_log(&self) {
-        if let Some(path) = &self.args.log {
-            let written =
-                std::fs::File::create(path).and_then(|mut f| writeln!(f, "{}", log_header()));
-            if let Err(e) = written {
-                eprintln!(
-                    "error: cannot write {}: {}",
-                    path.display(),
-                    super::io_reason(&e)
-                );
-            }
+/// What to do about a failure, when there is something to say.
+fn help_for(failure: &RunFailure, simulated: bool) -> Option<&'static str> {
+    match failure {
+        RunFailure::Device { fault } if fault.kind == FaultKind::Collision && simulated => Some(
+            "the simulator's world has something the script's scene does not declare: declare it, \
+             or start `arm sim` with the script's scene (it stays where it stopped: restart it)",
+        ),
+        RunFailure::Device { fault } if fault.kind == FaultKind::Collision => {
+            Some("the arm hit something the script's scene does not declare: declare it")
         }
+        RunFailure::Device { fault }
+            if matches!(
+                fault.kind,
+                FaultKind::PositionLimit | FaultKind::VelocityLimit | FaultKind::AccelerationLimit
+            ) =>
+        {
+            Some(
+                "the device refused a setpoint of a plan that passed the check: the device's \
+                 limits differ from the robot model's, or this is a fault to report",
+            )
+        }
+        RunFailure::Following { .. } => Some(
+            "the arm lags behind or is held: raise --max-following-error only for an arm known \
+             to lag",
+        ),
+        RunFailure::Link { .. } | RunFailure::Device { .. } => Some(
+            "check the cable and that the device is on and served (for the simulator: `arm sim` \
+             still running)",
+        ),
+        RunFailure::Handshake { .. } | RunFailure::Interrupted => None,
     }
 }
 
 /// The JSON of a run that moved nothing.
-fn failed_value(why: &str) -> serde_json::Value {
+fn failed_value(why: &str, diagnostics: &serde_json::Value) -> serde_json::Value {
     json!({
         "ok": false,
         "duration_s": null,
@@ -565,6 +716,7 @@ fn failed_value(why: &str) -> serde_json::Value {
         "faults": [why],
         "blocks": {},
         "expects": [],
+        "diagnostics": diagnostics,
     })
 }
 
@@ -597,10 +749,16 @@ fn log_header() -> String {
     header
 }
 
-/// Writes the log: one row per setpoint applied, in degrees.
-fn write_log(path: &Path, ran: &Ran, report: &Report<'_>) -> std::io::Result<()> {
-    let mut out = BufWriter::new(std::fs::File::create(path)?);
+/// The log: its header, then one row per setpoint applied, in degrees.
+fn write_log(
+    out: &mut impl std::io::Write,
+    ran: Option<&Ran>,
+    report: &Report<'_>,
+) -> std::io::Result<()> {
     writeln!(out, "{}", log_header())?;
+    let Some(ran) = ran else {
+        return Ok(());
+    };
     for a in &ran.streamed.applied {
         write!(out, "{:.6}", ran.setpoints.time(a.index).as_secs_f64())?;
         for v in a.commanded.iter() {
@@ -616,7 +774,7 @@ fn write_log(path: &Path, ran: &Ran, report: &Report<'_>) -> std::io::Result<()>
         let line = report.place(&ran.setpoints, a.index).map_or(0, |p| p.line);
         writeln!(out, ",{suction},{line}")?;
     }
-    out.flush()
+    Ok(())
 }
 
 #[cfg(test)]
@@ -628,7 +786,8 @@ mod tests {
         assert_eq!(period("20ms"), Ok(Duration::from_millis(20)));
         assert_eq!(period("0.002s"), Ok(Duration::from_millis(2)));
         assert!(period("20").is_err() && period("0.5ms").is_err() && period("1s").is_err());
-        assert!(period("20mm").is_err());
+        assert!(period("20mm").is_err() && period("-5ms").is_err());
+        assert_eq!(ms(Duration::from_micros(2500)), "2.5 ms");
     }
 
     #[test]

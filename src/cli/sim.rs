@@ -18,7 +18,8 @@ use crate::sim::{Config, Device, Event, serve};
 /// Arguments of `arm sim`.
 #[derive(Debug, Args)]
 pub(crate) struct SimArgs {
-    /// Serve on a new pseudo-terminal and print its path (the one way to reach it for now).
+    /// Serve on a new pseudo-terminal and print its path (the one way to reach it for now, so
+    /// it may be left out).
     #[arg(long)]
     pty: bool,
     /// The scene (table, obstacles, blocks) from this script, or nothing but the arm.
@@ -31,10 +32,7 @@ pub(crate) struct SimArgs {
 }
 
 pub(crate) fn run(args: &SimArgs) -> Result<(), Failure> {
-    if !args.pty {
-        eprintln!("error: the simulator serves on a pseudo-terminal: give --pty");
-        return Err(Failure::Usage);
-    }
+    let _ = args.pty;
     let robot = Robot::zju1();
     let start = start_or_zero(args.from.as_deref(), &robot)?;
     let scene = match &args.scene {
@@ -95,7 +93,7 @@ fn load_scene(path: &std::path::Path, robot: &Robot) -> Result<Scene, Failure> {
         );
         eprint!("{text}");
         eprintln!(
-            "error: --scene {}: the script has errors; `arm check` it first",
+            "error: --scene {}: the script has errors (see above), so its scene is not sure; fix              them, or put the scene statements in a file of their own",
             path.display()
         );
         return Err(Failure::Usage);

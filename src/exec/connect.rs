@@ -255,6 +255,6 @@ impl Machine for Connect<'_> {
     }
 
     fn link_failed(&mut self, _now: Duration, error: &io::Error) -> Self::Output {
-        Err(failed(format!("the link failed: {error}")))
+        Err(failed(super::port_words(error)))
     }
 }

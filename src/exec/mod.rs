@@ -88,6 +88,16 @@ impl Failure {
     }
 }
 
+/// What a failed port means, in words: `the device hung up`.
+pub fn port_words(error: &std::io::Error) -> String {
+    match error.kind() {
+        std::io::ErrorKind::BrokenPipe => "the device hung up".to_string(),
+        std::io::ErrorKind::UnexpectedEof => "the device closed the link".to_string(),
+        std::io::ErrorKind::TimedOut => "a write timed out: the device does not read".to_string(),
+        _ => format!("the port failed: {error}"),
+    }
+}
+
 /// A fault kind in words.
 pub fn fault_words(kind: FaultKind) -> &'static str {
     match kind {

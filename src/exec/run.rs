@@ -61,7 +61,8 @@ pub struct Ran {
     pub streamed: Streamed,
     /// Where the blocks ended, from a simulator.
     pub blocks: Option<Vec<Block>>,
-    /// Every `expect` of the scene on that world (empty without one).
+    /// Every `expect` of the scene on that world (empty without one, or when the stream
+    /// stopped before its end).
     pub expects: Vec<Verdict>,
 }
 
@@ -72,8 +73,29 @@ impl Ran {
     }
 }
 
-/// Runs `mission` (whose check from the zero position is `checked`) on the device at `port`.
-/// `on_progress` sees the stream as it goes, with the setpoints streamed.
+/// What a run tells as it goes.
+pub enum Progress<'a> {
+    /// A session is open.
+    Connected(&'a DeviceInfo),
+    /// The arm is not where the script starts: checked and planned again from there.
+    Replanned {
+        /// How the arm's state differs, in words.
+        why: &'a str,
+        /// The check from there (it passed; it may have warnings).
+        outcome: &'a Outcome,
+    },
+    /// The stream so far.
+    Streaming {
+        /// What was streamed.
+        setpoints: &'a Setpoints,
+        /// How far it is.
+        streamed: &'a Streamed,
+    },
+}
+
+/// Runs `mission` (whose check from the zero position is `checked`) on the device at `port`;
+/// `on_progress` hears how it goes, as it goes. `expect` is evaluated only after a stream that
+/// ran to its end, on the world a simulator reports.
 #[allow(clippy::too_many_arguments)]
 pub fn run(
     mission: &Mission,
@@ -83,7 +105,7 @@ pub fn run(
     clock: &Clock,
     interrupt: &AtomicBool,
     options: &Options,
-    on_progress: &mut dyn FnMut(&Streamed, &Setpoints),
+    on_progress: &mut dyn FnMut(Progress<'_>),
 ) -> Run {
     let mut link = Link::new();
     let device = match drive(
@@ -96,6 +118,7 @@ pub fn run(
         Ok(info) => info,
         Err(failure) => return Run::NoSession(failure),
     };
+    on_progress(Progress::Connected(&device));
     let state = match state_of(mission, robot, &device) {
         Ok(state) => state,
         Err(reason) => {
@@ -116,6 +139,10 @@ pub fn run(
                     outcome: Some(Box::new(outcome)),
                 };
             }
+            on_progress(Progress::Replanned {
+                why: &why,
+                outcome: &outcome,
+            });
             (Some(why), outcome)
         }
     };
@@ -138,38 +165,17 @@ pub fn run(
         clock,
         interrupt,
         &mut |s: &Streamer<'_>| {
-            on_progress(s.progress(), &setpoints);
+            on_progress(Progress::Streaming {
+                setpoints: &setpoints,
+                streamed: s.progress(),
+            });
         },
     );
-    let link_ok = streamed.failure.as_ref().is_none_or(|(f, _)| !f.is_link());
-    let mut blocks = None;
-    if device.welcome.simulated && link_ok {
-        let feedback = streamed.last_feedback.unwrap_or(device.feedback);
-        let quiet = AtomicBool::new(false);
-        let mut query = Connect::world(&mut link, device.welcome, feedback);
-        if let Ok(info) = drive(&mut query, port, clock, &quiet, &mut |_| {}) {
-            blocks = info.blocks;
-        }
-    }
+    let (blocks, expects) = world_after(mission, robot, &mut link, port, clock, &device, &streamed);
     // Drives off: the session ends cleanly, and the watchdog has nothing left to guard.
     let mut bye = Vec::new();
     link.send(&Message::Enable { on: false }, &mut bye);
     let _ = port.write_all(&bye);
-    let expects = match &blocks {
-        Some(found) => {
-            let mut world = World::new(&mission.scene);
-            let end = streamed
-                .last_feedback
-                .map_or(state.joints, |f| Joints::from(f.joints));
-            match place_blocks(&mut world, found, &robot.flange(&end)) {
-                Ok(()) => (mission.scene.expects.iter())
-                    .map(|e| evaluate(e, &world))
-                    .collect(),
-                Err(_) => Vec::new(),
-            }
-        }
-        None => Vec::new(),
-    };
     Run::Ran(Box::new(Ran {
         device,
         replanned,
@@ -179,6 +185,41 @@ pub fn run(
         blocks,
         expects,
     }))
+}
+
+/// After a stream, on a simulator whose link still works: where the blocks are, and (after a
+/// stream that ran to its end) every `expect` on that world.
+fn world_after(
+    mission: &Mission,
+    robot: &Robot,
+    link: &mut Link,
+    port: &mut dyn Port,
+    clock: &Clock,
+    device: &DeviceInfo,
+    streamed: &Streamed,
+) -> (Option<Vec<Block>>, Vec<Verdict>) {
+    let link_ok = streamed.failure.as_ref().is_none_or(|(f, _)| !f.is_link());
+    if !device.welcome.simulated || !link_ok {
+        return (None, Vec::new());
+    }
+    let feedback = streamed.last_feedback.unwrap_or(device.feedback);
+    let quiet = AtomicBool::new(false);
+    let mut query = Connect::world(link, device.welcome, feedback);
+    let blocks = drive(&mut query, port, clock, &quiet, &mut |_| {})
+        .ok()
+        .and_then(|info| info.blocks);
+    let Some(found) = blocks.as_ref().filter(|_| streamed.failure.is_none()) else {
+        return (blocks, Vec::new());
+    };
+    let mut world = World::new(&mission.scene);
+    let end = Joints::from(feedback.joints);
+    let expects = match place_blocks(&mut world, found, &robot.flange(&end)) {
+        Ok(()) => (mission.scene.expects.iter())
+            .map(|e| evaluate(e, &world))
+            .collect(),
+        Err(_) => Vec::new(),
+    };
+    (blocks, expects)
 }
 
 /// The arm's state as the device reports it, in the world of the mission's scene.

@@ -479,7 +479,7 @@ impl Machine for Streamer<'_> {
     fn link_failed(&mut self, now: Duration, error: &io::Error) -> Streamed {
         // A failure found before the port failed is the one to report.
         let failure = self.result.failure.take().or_else(|| {
-            let reason = format!("the link failed: {error}");
+            let reason = super::port_words(error);
             Some((Failure::Link { reason }, Some(self.next_to_apply())))
         });
         if self.result.found_at.is_none() {

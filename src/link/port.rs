@@ -34,6 +34,17 @@ impl Serial {
     /// Opens the serial device at `path` at `baud` (8 data bits, no parity, 1 stop bit, no
     /// flow control). A pseudo-terminal takes any rate.
     pub fn open(path: &str, baud: u32) -> io::Result<Serial> {
+        match std::fs::metadata(path) {
+            Err(e) if e.kind() == io::ErrorKind::NotFound => {
+                return Err(io::Error::new(io::ErrorKind::NotFound, "no such device"));
+            }
+            Ok(m) if m.is_file() || m.is_dir() => {
+                let what = if m.is_dir() { "a folder" } else { "a file" };
+                let why = format!("it is {what}, not a serial device");
+                return Err(io::Error::new(io::ErrorKind::InvalidInput, why));
+            }
+            _ => {}
+        }
         let port = serialport::new(path, baud)
             .timeout(WRITE_TIMEOUT)
             .open()
