@@ -9,7 +9,7 @@
 use crate::check::check;
 use crate::diagnostic::{Code, Diagnostic, Diagnostics};
 use crate::lang::Loaded;
-use crate::lang::mission::{InstructionKind, Mission};
+use crate::lang::mission::Mission;
 use crate::plan::plan;
 use crate::plan::trajectory::{EventKind, Trajectory};
 use crate::robot::Robot;
@@ -65,7 +65,7 @@ pub fn run(mission: &Mission, robot: &Robot, start: &ArmState) -> Outcome {
     };
     let report = verify(&trajectory, mission, robot, start);
     diagnostics.extend(report.diagnostics.clone());
-    let end = end_state(&trajectory, mission, robot, start);
+    let end = end_state(&trajectory, &report, start);
     diagnostics.extend_from(unmet_expects(mission, &end.world));
     Outcome {
         diagnostics,
@@ -93,37 +93,20 @@ pub fn run_loaded(loaded: &Loaded, robot: &Robot, start: &ArmState) -> Outcome {
     }
 }
 
-/// The state `trajectory` leaves the arm in: its events replayed on the start world, the
-/// held block carried to where the cup ends.
-fn end_state(
-    trajectory: &Trajectory,
-    mission: &Mission,
-    robot: &Robot,
-    start: &ArmState,
-) -> ArmState {
-    let mut world = start.world.clone();
-    let mut suction = start.suction;
-    for event in &trajectory.events {
-        if let EventKind::Suction(on) = event.kind {
-            let flange = robot.flange(&trajectory.sample(event.time).state.q);
-            world.carry(&flange);
-            world.switch_suction(on, &flange, robot.suction());
-            suction = on;
-        }
-    }
-    let joints = trajectory.sample(trajectory.duration()).state.q;
-    world.carry(&robot.flange(&joints));
-    let tool = (mission.instructions.iter().rev())
-        .find_map(|i| match &i.kind {
-            InstructionKind::Move(mv) => Some(mv.tool),
-            _ => None,
+/// The state `trajectory` leaves the arm in: its last joints, the suction as its last switch
+/// left it, the world as the dense check followed it, and the tool of the last segment.
+fn end_state(trajectory: &Trajectory, report: &Report, start: &ArmState) -> ArmState {
+    let suction = (trajectory.events.iter().rev())
+        .find_map(|e| match e.kind {
+            EventKind::Suction(on) => Some(on),
+            EventKind::Log(_) => None,
         })
-        .unwrap_or(start.tool);
+        .unwrap_or(start.suction);
     ArmState {
-        joints,
+        joints: trajectory.sample(trajectory.duration()).state.q,
         suction,
-        world,
-        tool,
+        world: report.world.clone().unwrap_or_else(|| start.world.clone()),
+        tool: trajectory.segments.last().map_or(start.tool, |s| s.tool),
     }
 }
 

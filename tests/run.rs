@@ -83,8 +83,9 @@ impl Sim {
 
     /// Stops it: the device as it is, and what happened to it.
     fn stop(self) -> (Device, Vec<(Instant, Event)>) {
-        let events = self.events.lock().map(|v| v.clone()).unwrap_or_default();
+        // The thread first: it tells its last events after it has sent its last bytes.
         let device = self.running.stop().expect("the simulator thread ends");
+        let events = self.events.lock().map(|v| v.clone()).unwrap_or_default();
         (device, events)
     }
 }
@@ -284,6 +285,17 @@ fn a_client_handshakes_and_streams_over_a_pty_and_the_simulator_follows() {
     let blocks = info.blocks.expect("a simulator says where its blocks are");
     assert_eq!((blocks.len(), blocks[0].name.as_str()), (1, "b1"));
     let plan = setpoints(SHORT);
+    // Ctrl-C before the stream starts: nothing at all is sent.
+    let interrupted = AtomicBool::new(true);
+    let streamed = {
+        let mut streamer = Streamer::new(&mut link, &plan, &info.welcome, 0.01);
+        drive(&mut streamer, &mut port, &clock, &interrupted, &mut |_| {})
+    };
+    assert_eq!(streamed.sent, 0);
+    assert!(matches!(
+        streamed.failure,
+        Some((armscript::exec::Failure::Interrupted, _))
+    ));
     let streamed = {
         let _guard = real_time();
         let mut streamer = Streamer::new(&mut link, &plan, &info.welcome, 0.01);
@@ -729,6 +741,27 @@ fn a_run_starts_from_where_the_arm_is_and_says_so() {
     assert!(halted(&events).is_none());
     // It took the block as the script says, from where it really started.
     assert!(device.world().held.is_some());
+}
+
+#[test]
+fn the_longest_period_runs_within_the_watchdog() {
+    // One setpoint every 100 ms, the device's watchdog time: heartbeats go between them.
+    let _guard = real_time();
+    let sim = Sim::new(SHORT);
+    let out = arm(&[
+        "run",
+        SHORT,
+        "--port",
+        &sim.path(),
+        "--period",
+        "100ms",
+        "--json",
+    ]);
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    let v = json(&out);
+    assert_eq!(v["frames_acked"], v["setpoints"]);
+    let (_, events) = sim.stop();
+    assert!(halted(&events).is_none(), "{events:?}");
 }
 
 #[test]

@@ -300,10 +300,14 @@ pub fn encode<'b>(frame: &Frame, buf: &'b mut [u8]) -> Result<&'b mut [u8], Over
 }
 
 /// Decodes the bytes of one frame, its zero delimiter left out (they are decoded in place).
+/// The body must be exactly a frame and its CRC: a byte more is damage.
 pub fn decode(bytes: &mut [u8]) -> Result<Frame, FrameError> {
     let n = cobs::decode_in_place(bytes).map_err(|_| FrameError::Damaged)?;
     let raw = bytes.get(..n).ok_or(FrameError::Damaged)?;
-    postcard::de_flavors::crc::from_bytes_u32(raw, CRC.digest()).map_err(|_| FrameError::Damaged)
+    match postcard::de_flavors::crc::take_from_bytes_u32(raw, CRC.digest()) {
+        Ok((frame, [])) => Ok(frame),
+        _ => Err(FrameError::Damaged),
+    }
 }
 
 /// Gathers received bytes into frames.
@@ -335,7 +339,8 @@ impl Decoder {
     /// receiver's partial frame) gives nothing.
     pub fn push(&mut self, byte: u8) -> Option<Result<Frame, FrameError>> {
         if byte != 0 {
-            if self.len < MAX_FRAME {
+            // A frame and its zero take at most MAX_FRAME bytes.
+            if self.len < MAX_FRAME - 1 {
                 self.buf[self.len] = byte;
                 self.len += 1;
             } else {

@@ -242,13 +242,40 @@ fn the_example_frames_of_the_specification_are_these_bytes() {
         suction: true,
         last: false,
     });
-    let bytes = encoded(7, &setpoint);
-    assert_eq!(bytes[..5], [0x04, 0x07, 0x03, 0x02, 0x01]);
-    assert_eq!(
-        bytes[bytes.len() - 9..],
-        [0x01, 0x02, 0x01, 0x05, 0x52, 0x8f, 0x61, 0xec, 0x00]
-    );
-    assert_eq!(bytes.len(), 59);
+    let hex = "04 07 03 02 01 01 01 01 01 01 01 01 01 01 01 01 01 03 e0 3f 01 01 01 01 01 01 01 01 \
+               01 01 01 01 01 01 01 01 01 01 01 01 01 01 01 01 01 01 01 01 01 01 01 02 01 05 52 \
+               8f 61 ec 00";
+    let expected: Vec<u8> = (hex.split_whitespace())
+        .map(|b| u8::from_str_radix(b, 16).expect("hex"))
+        .collect();
+    assert_eq!(encoded(7, &setpoint), expected);
+    assert_eq!(expected.len(), 59);
     // The CRC is CRC-32C: its check value over "123456789".
     assert_eq!(CRC.checksum(b"123456789"), 0xe306_9283);
+}
+
+#[test]
+fn a_frame_is_exactly_its_body_and_crc_and_at_most_max_frame_bytes() {
+    // A heartbeat's body and its CRC is a frame; with three bytes more it is not.
+    let body = [0x00u8, 0x05];
+    let mut raw = body.to_vec();
+    raw.extend(CRC.checksum(&body).to_le_bytes());
+    let mut wire = std::vec![0u8; MAX_FRAME];
+    let n = cobs::encode(&raw, &mut wire);
+    let mut good = wire[..n].to_vec();
+    assert_eq!(decode(&mut good).map(|f| f.message), Ok(Message::Heartbeat));
+    raw.extend([9, 9, 9]);
+    let n = cobs::encode(&raw, &mut wire);
+    assert_eq!(decode(&mut wire[..n].to_vec()), Err(FrameError::Damaged));
+    // MAX_FRAME bytes with the delimiter pass the length check (and are then judged on their
+    // content); one more is too long.
+    let run = |len: usize| {
+        let mut d = Decoder::new();
+        for _ in 0..len - 1 {
+            assert_eq!(d.push(7), None);
+        }
+        d.push(0)
+    };
+    assert_eq!(run(MAX_FRAME), Some(Err(FrameError::Damaged)));
+    assert_eq!(run(MAX_FRAME + 1), Some(Err(FrameError::TooLong)));
 }

@@ -22,7 +22,7 @@ use crate::diagnostic::Diagnostic;
 use crate::diagnostic::render::{render, to_json};
 use crate::exec::Failure as RunFailure;
 use crate::exec::connect::DeviceInfo;
-use crate::exec::run::{Options, Progress, Ran, Run, run as run_on};
+use crate::exec::run::{Options, Progress, Ran, Run, WorldProblem, run as run_on};
 use crate::exec::stream::{Setpoints, Streamed};
 use crate::lang::Loaded;
 use crate::lang::units::Dim;
@@ -510,13 +510,17 @@ impl Report<'_> {
                 eprintln!("help: {help}");
             }
         }
+        if let Some(problem) = &ran.world_problem {
+            eprintln!("error: {}: `expect` is not evaluated", world_words(problem));
+        }
         if self.args.json {
             print_json(&self.json(ran))?;
         } else {
             print(&self.text(ran))?;
         }
-        match failure {
-            Some((f, _)) if f.is_link() => Err(Failure::Link),
+        match (failure, &ran.world_problem) {
+            (Some((f, _)), _) if f.is_link() => Err(Failure::Link),
+            (_, Some(WorldProblem::Unread)) => Err(Failure::Link),
             _ if ran.ok() => Ok(()),
             _ => Err(Failure::Negative),
         }
@@ -582,10 +586,10 @@ impl Report<'_> {
         }
         let expects = &self.loaded.mission.scene.expects;
         if ran.expects.is_empty() && !expects.is_empty() {
-            let why = if s.failure.is_some() {
-                "the run stopped before its end"
-            } else {
-                "the blocks are not known"
+            let why = match (&s.failure, &ran.world_problem) {
+                (Some(_), _) => "the run stopped before its end".to_string(),
+                (None, Some(problem)) => world_words(problem),
+                (None, None) => "the blocks are not known".to_string(),
             };
             let _ = writeln!(text, "{why}: `expect` is not evaluated");
         }
@@ -668,7 +672,17 @@ impl Report<'_> {
             "send_lateness_ms": percentiles(&lateness),
             "logs": logs,
             "diagnostics": self.diagnostics(&ran.outcome),
+            "world_problem": ran.world_problem.as_ref().map(world_words),
+            "halt_confirmed": s.halt_confirmed,
         })
+    }
+}
+
+/// Why the world after a run is not known, in words.
+fn world_words(problem: &WorldProblem) -> String {
+    match problem {
+        WorldProblem::Unread => "the simulator did not say where the blocks are".to_string(),
+        WorldProblem::Mismatch(why) => why.clone(),
     }
 }
 

@@ -58,14 +58,10 @@ pub(crate) fn run(args: &SimArgs) -> Result<(), Failure> {
     let _ = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst));
     let mut device = Device::new(&robot, &scene, start, Config::default());
     let clock = Clock::wall();
-    let mut say = |e: &Event| eprintln!("{:>9.3} s  {}", clock.now().as_secs_f64(), event_words(e));
-    let served = serve(
-        &mut device,
-        &mut device_end,
-        &Clock::wall(),
-        &stop,
-        &mut say,
-    );
+    let events = clock.clone();
+    let mut say =
+        |e: &Event| eprintln!("{:>9.3} s  {}", events.now().as_secs_f64(), event_words(e));
+    let served = serve(&mut device, &mut device_end, &clock, &stop, &mut say);
     drop(held);
     served.map_err(|e| {
         eprintln!("error: {path}: {e}");

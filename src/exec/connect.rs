@@ -74,6 +74,11 @@ impl<'l> Connect<'l> {
     }
 
     fn ask(&mut self, now: Duration, out: &mut Vec<u8>) {
+        // Asked again, the answer starts again: what came of the last one is dropped.
+        if let Phase::World { count, blocks, .. } = &mut self.phase {
+            *count = None;
+            blocks.clear();
+        }
         let question = match &self.phase {
             Phase::Start | Phase::Welcome => {
                 // A lone zero first ends whatever half frame the device holds.
@@ -211,16 +216,24 @@ impl Machine for Connect<'_> {
             self.ask(now, &mut out);
             return Step::send(out);
         }
-        for received in self.link.receive(arrived) {
-            match received {
+        let received = self.link.receive(arrived);
+        let welcome_next = |k: usize| {
+            matches!(
+                received.get(k + 1),
+                Some(Received::Message(Message::Welcome(_)))
+            )
+        };
+        for (k, r) in received.iter().enumerate() {
+            match r.clone() {
                 Received::Message(m) => {
                     if let Some(done) = self.answer(now, m, &mut out) {
                         return Step::done(out, done);
                     }
                 }
-                // Before the welcome, noise and numbers from an earlier session mean nothing.
+                // Before the welcome, noise and numbers from an earlier session mean nothing;
+                // a welcome to a hello asked again starts the device's numbering again.
                 Received::Damaged => {}
-                Received::Lost(_) if self.phase == Phase::Welcome => {}
+                Received::Lost(_) if self.phase == Phase::Welcome || welcome_next(k) => {}
                 Received::Lost(n) => {
                     let why = format!("{n} frames lost in the handshake");
                     return Step::done(out, Err(failed(why)));

@@ -6,7 +6,7 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
-use super::machine::Machine;
+use super::machine::{Machine, Step};
 use crate::clock::Clock;
 use crate::link::port::Port;
 
@@ -33,7 +33,19 @@ pub fn drive<M: Machine>(
         let now = clock.now();
         let step = if interrupt.load(Ordering::SeqCst) && !interrupted {
             interrupted = true;
-            machine.interrupt(now)
+            // What arrived is taken first, so that the record misses nothing; with nothing
+            // arrived, a machine that has not started ends without sending a byte.
+            let mut step = if arrived > 0 {
+                machine.tick(now, &buf[..arrived])
+            } else {
+                Step::send(Vec::new())
+            };
+            if step.done.is_none() {
+                let stop = machine.interrupt(now);
+                step.send.extend(stop.send);
+                step.done = stop.done;
+            }
+            step
         } else {
             machine.tick(now, &buf[..arrived])
         };

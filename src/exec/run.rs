@@ -10,14 +10,14 @@ use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use super::Failure;
 use super::connect::{Connect, DeviceInfo};
 use super::drive::drive;
-use super::stream::{Setpoints, Streamed, Streamer};
+use super::stream::{MAX_SETPOINTS, Setpoints, Streamed, Streamer};
 use crate::clock::Clock;
 use crate::lang::mission::Mission;
 use crate::lang::value::Value;
 use crate::link::Link;
 use crate::link::port::Port;
 use crate::pipeline::{self, Outcome};
-use crate::protocol::{Block, Message, text};
+use crate::protocol::{Block, Message, Welcome, text};
 use crate::robot::{Joints, Robot};
 use crate::state::ArmState;
 use crate::world::expect::{Verdict, evaluate};
@@ -64,12 +64,26 @@ pub struct Ran {
     /// Every `expect` of the scene on that world (empty without one, or when the stream
     /// stopped before its end).
     pub expects: Vec<Verdict>,
+    /// Why a simulator's world could not be taken after a complete stream, if it could not.
+    pub world_problem: Option<WorldProblem>,
+}
+
+/// Why the world after a run is not known.
+#[derive(Clone, Debug, PartialEq)]
+pub enum WorldProblem {
+    /// The simulator did not say where the blocks are (the link failed at the end).
+    Unread,
+    /// What it said does not fit the script's scene.
+    Mismatch(String),
 }
 
 impl Ran {
-    /// Whether everything went as planned: the stream to its end and every `expect` met.
+    /// Whether everything went as planned: the stream to its end, the world known (from a
+    /// simulator), and every `expect` met.
     pub fn ok(&self) -> bool {
-        self.streamed.failure.is_none() && self.expects.iter().all(|v| v.ok)
+        self.streamed.failure.is_none()
+            && self.world_problem.is_none()
+            && self.expects.iter().all(|v| v.ok)
     }
 }
 
@@ -152,6 +166,12 @@ pub fn run(
             outcome: Some(Box::new(outcome)),
         };
     };
+    if let Some(reason) = unplayable(trajectory.duration(), options.period, &device.welcome) {
+        return Run::Refused {
+            reason,
+            outcome: Some(Box::new(outcome)),
+        };
+    }
     let setpoints = Setpoints::new(trajectory, options.period);
     let mut streamer = Streamer::new(
         &mut link,
@@ -171,7 +191,8 @@ pub fn run(
             });
         },
     );
-    let (blocks, expects) = world_after(mission, robot, &mut link, port, clock, &device, &streamed);
+    let (blocks, expects, world_problem) =
+        world_after(mission, robot, &mut link, port, clock, &device, &streamed);
     // Drives off: the session ends cleanly, and the watchdog has nothing left to guard.
     let mut bye = Vec::new();
     link.send(&Message::Enable { on: false }, &mut bye);
@@ -184,11 +205,36 @@ pub fn run(
         streamed,
         blocks,
         expects,
+        world_problem,
     }))
 }
 
+/// Why a plan of `duration` cannot be streamed every `period` to the device that sent
+/// `welcome`, if it cannot: a period the device does not play, or more setpoints than a run
+/// streams.
+fn unplayable(duration: f64, period: Duration, welcome: &Welcome) -> Option<String> {
+    let us = period.as_micros();
+    let (low, high) = (welcome.min_period_us, welcome.max_period_us);
+    if us < u128::from(low) || us > u128::from(high) {
+        return Some(format!(
+            "the device plays periods of {} to {} ms, not {} ms: choose --period within them",
+            f64::from(low) / 1e3,
+            f64::from(high) / 1e3,
+            period.as_secs_f64() * 1e3
+        ));
+    }
+    let count = duration / period.as_secs_f64() + 2.0;
+    (count > MAX_SETPOINTS as f64).then(|| {
+        format!(
+            "the plan takes {:.0} setpoints at this period, more than the {MAX_SETPOINTS} a run \
+             streams: choose a longer --period, or split the script",
+            count.floor()
+        )
+    })
+}
+
 /// After a stream, on a simulator whose link still works: where the blocks are, and (after a
-/// stream that ran to its end) every `expect` on that world.
+/// stream that ran to its end) every `expect` on that world, or why the world is not known.
 fn world_after(
     mission: &Mission,
     robot: &Robot,
@@ -197,10 +243,10 @@ fn world_after(
     clock: &Clock,
     device: &DeviceInfo,
     streamed: &Streamed,
-) -> (Option<Vec<Block>>, Vec<Verdict>) {
+) -> (Option<Vec<Block>>, Vec<Verdict>, Option<WorldProblem>) {
     let link_ok = streamed.failure.as_ref().is_none_or(|(f, _)| !f.is_link());
     if !device.welcome.simulated || !link_ok {
-        return (None, Vec::new());
+        return (None, Vec::new(), None);
     }
     let feedback = streamed.last_feedback.unwrap_or(device.feedback);
     let quiet = AtomicBool::new(false);
@@ -208,18 +254,23 @@ fn world_after(
     let blocks = drive(&mut query, port, clock, &quiet, &mut |_| {})
         .ok()
         .and_then(|info| info.blocks);
-    let Some(found) = blocks.as_ref().filter(|_| streamed.failure.is_none()) else {
-        return (blocks, Vec::new());
+    if streamed.failure.is_some() {
+        return (blocks, Vec::new(), None);
+    }
+    let Some(found) = blocks.as_ref() else {
+        return (None, Vec::new(), Some(WorldProblem::Unread));
     };
     let mut world = World::new(&mission.scene);
     let end = Joints::from(feedback.joints);
-    let expects = match place_blocks(&mut world, found, &robot.flange(&end)) {
-        Ok(()) => (mission.scene.expects.iter())
-            .map(|e| evaluate(e, &world))
-            .collect(),
-        Err(_) => Vec::new(),
-    };
-    (blocks, expects)
+    match place_blocks(&mut world, found, &robot.flange(&end)) {
+        Ok(()) => {
+            let expects = (mission.scene.expects.iter())
+                .map(|e| evaluate(e, &world))
+                .collect();
+            (blocks, expects, None)
+        }
+        Err(why) => (blocks, Vec::new(), Some(WorldProblem::Mismatch(why))),
+    }
 }
 
 /// The arm's state as the device reports it, in the world of the mission's scene.
@@ -267,11 +318,15 @@ fn place_blocks(
         ));
     }
     world.held = None;
+    let mut seen = vec![false; world.blocks.len()];
     for b in blocks {
         let i = usize::from(b.index);
-        let Some(mine) = world.blocks.get_mut(i) else {
+        let (Some(mine), Some(seen)) = (world.blocks.get_mut(i), seen.get_mut(i)) else {
             return Err(format!("the simulator reports a block numbered {i}"));
         };
+        if std::mem::replace(seen, true) {
+            return Err(format!("the simulator reports block {i} twice"));
+        }
         if text(&mine.name) != b.name {
             return Err(format!(
                 "block {} is `{}` on the simulator and `{}` in the script's scene: start it \

@@ -1,7 +1,9 @@
 //! Streaming a plan: the setpoints of the verified trajectory, every control period on
 //! absolute deadlines, a fixed lead ahead of the device so that its queue rides out a host
-//! hiccup; the device's feedback read as it comes, and every way a run can go wrong watched
-//! for: device faults, silence, lost frames, following error, Ctrl-C.
+//! hiccup (and topped up from its feedback, so that a device clock faster than the host's
+//! cannot drain it); the device's feedback read as it comes, and every way a run can go wrong
+//! watched for: device faults, silence, lost frames, a device that reports what it was not
+//! sent, following error, Ctrl-C.
 
 use std::io;
 use std::time::Duration;
@@ -27,9 +29,15 @@ pub const SILENT_PERIODS: u32 = 2;
 /// The shortest silence taken for a lost link.
 pub const MIN_SILENCE: Duration = Duration::from_millis(40);
 
-/// How long the device has to play the first setpoint once the stream opens: the prefill has
-/// to cross the line first (64 setpoints take 360 ms at 115200 baud).
+/// How long the device has to switch its drives on, and then to play the first setpoint once
+/// the stream opens: the prefill has to cross the line first (64 setpoints take 360 ms at
+/// 115200 baud).
 pub const STARTUP: Duration = Duration::from_secs(1);
+
+/// The most setpoints one run streams: what the host keeps of a stream (the setpoints, and a
+/// record of each applied) stays well under half a gigabyte. 11 hours at 20 ms, 33 minutes at
+/// 1 ms.
+pub const MAX_SETPOINTS: usize = 2_000_000;
 
 /// The trajectory sampled for streaming: one setpoint per control period, and the statement
 /// each comes from.
@@ -123,16 +131,25 @@ pub struct Streamed {
     /// When the failure was found and the stop sent, on the host's clock from the stream's
     /// start.
     pub found_at: Option<Duration>,
+    /// After a failure, whether the device said it had halted (none when the port failed).
+    pub halt_confirmed: Option<bool>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Phase {
+    /// Nothing sent yet.
     Start,
+    /// Drives switched on at `since`; the device's word that it is ready is awaited.
+    Enabling {
+        since: Duration,
+    },
+    /// The stream is open.
     Streaming,
-    /// Stop sent after a failure: the device's word that it halted is awaited, so that the
-    /// record is complete up to where the arm stands.
+    /// Stop sent after a failure (again every period): the device's word that it halted is
+    /// awaited, so that the record is complete up to where the arm stands.
     Stopping {
         until: Duration,
+        stopped: Duration,
     },
     Done,
 }
@@ -149,12 +166,15 @@ pub struct Streamer<'a> {
     lead: u32,
     /// The device's queue.
     capacity: u32,
+    /// The longest the device may be silent once it plays.
     silence: Duration,
+    /// The longest the host stays silent: a heartbeat goes out when nothing else did.
+    keepalive: Duration,
     max_following_error: f64,
     phase: Phase,
     /// When the stream opened.
     t0: Duration,
-    /// When the device's first feedback of a setpoint applied arrived: the schedule's start.
+    /// When setpoint 0 was played, by the device's first feedback: the schedule's start.
     anchor: Option<Duration>,
     /// The time of the last tick.
     now: Duration,
@@ -177,14 +197,20 @@ impl<'a> Streamer<'a> {
         let period = plan.period.max(Duration::from_micros(1));
         let wanted = LEAD.as_nanos().div_ceil(period.as_nanos()).max(1);
         let capacity = u32::from(welcome.queue).max(1);
-        let watchdog = Duration::from_millis(u64::from(welcome.watchdog_ms));
         let lead = (wanted.min(u128::from(capacity)) as u32).max(1);
+        let watchdog = Duration::from_millis(u64::from(welcome.watchdog_ms));
+        let keepalive = if watchdog.is_zero() {
+            period
+        } else {
+            period.min(watchdog / 2)
+        };
         Streamer {
             link,
             plan,
             lead,
             capacity,
             silence: (period * SILENT_PERIODS).max(watchdog).max(MIN_SILENCE),
+            keepalive,
             max_following_error,
             phase: Phase::Start,
             t0: Duration::ZERO,
@@ -203,6 +229,7 @@ impl<'a> Streamer<'a> {
                 last_feedback: None,
                 duration: Duration::ZERO,
                 found_at: None,
+                halt_confirmed: None,
             },
         }
     }
@@ -218,8 +245,8 @@ impl<'a> Streamer<'a> {
     }
 
     /// When setpoint `k` is due to be sent: the first `lead` at once, then one a period from
-    /// when the device began to play (its first feedback), on the device's pace: the prefill's
-    /// time on the line does not eat into the lead.
+    /// when the device began to play, on the device's pace: the prefill's time on the line does
+    /// not eat into the lead.
     fn due(&self, k: u32) -> Duration {
         if k < self.lead {
             return self.t0;
@@ -235,6 +262,11 @@ impl<'a> Streamer<'a> {
         self.result.applied.last().map(|a| a.index)
     }
 
+    /// The setpoint after the last one applied: where a failure found the stream.
+    fn next_to_apply(&self) -> u32 {
+        self.applied().map_or(0, |a| a + 1)
+    }
+
     /// The setpoint the device should be playing at `now`.
     fn playing(&self, now: Duration) -> u32 {
         let Some(anchor) = self.anchor else {
@@ -243,41 +275,6 @@ impl<'a> Streamer<'a> {
         let elapsed = now.saturating_sub(anchor).as_nanos();
         let k = elapsed / self.plan.period.as_nanos().max(1);
         (k.min(u128::from(u32::MAX)) as u32).min(self.count().saturating_sub(1))
-    }
-
-    /// Ends the stream: what happened.
-    fn finish(&mut self, now: Duration, failure: Option<(Failure, Option<u32>)>) -> Streamed {
-        self.phase = Phase::Done;
-        let mut result = self.result.clone();
-        result.failure = failure;
-        result.duration = now.saturating_sub(self.t0);
-        result
-    }
-
-    /// Stops the arm for `failure` at setpoint `index`, and waits for the device to say so.
-    fn fail(&mut self, now: Duration, out: &mut Vec<u8>, failure: Failure, index: Option<u32>) {
-        self.link.send(&Message::Stop, out);
-        self.result.failure = Some((failure, index));
-        self.result.found_at = Some(now.saturating_sub(self.t0));
-        let until = now + (self.plan.period * 3).max(STOP_CONFIRMATION);
-        self.phase = Phase::Stopping { until };
-    }
-
-    /// Stopping: what the device says, recorded; whether it says it has halted.
-    fn confirms(&mut self, received: &Received) -> bool {
-        match received {
-            Received::Message(Message::Feedback(f)) => {
-                let _ = self.feedback(f);
-                f.state != State::Streaming
-            }
-            _ => false,
-        }
-    }
-
-    /// Ends with the failure recorded, if any.
-    fn end(&mut self, now: Duration, out: Vec<u8>) -> Step<Streamed> {
-        let failure = self.result.failure.take();
-        Step::done(out, self.finish(now, failure))
     }
 
     /// How long the device may be silent: a few periods once it plays, [`STARTUP`] before.
@@ -289,55 +286,178 @@ impl<'a> Streamer<'a> {
         }
     }
 
-    /// The setpoint after the last one applied: where a failure found the stream.
-    fn next_to_apply(&self) -> u32 {
-        self.applied().map_or(0, |a| a + 1)
+    /// Whether setpoint `sent` may go now: it is due on the schedule, or the device's queue
+    /// holds less than the lead (its clock runs ahead of the host's); and the queue has room.
+    fn may_send(&self, now: Duration) -> bool {
+        let k = self.result.sent;
+        let behind = k < self.next_to_apply().saturating_add(self.lead) && self.anchor.is_some();
+        let in_flight = k.saturating_sub(self.next_to_apply());
+        k < self.count() && in_flight < self.capacity && (self.due(k) <= now || behind)
     }
 
-    /// A feedback: the setpoints it says were applied, recorded.
+    /// Ends the stream: what happened.
+    fn finish(&mut self, now: Duration) -> Streamed {
+        self.phase = Phase::Done;
+        let mut result = self.result.clone();
+        result.duration = now.saturating_sub(self.t0);
+        result
+    }
+
+    /// Stops the arm for `failure` at setpoint `index`, and waits for the device to say so.
+    fn fail(&mut self, now: Duration, out: &mut Vec<u8>, failure: Failure, index: Option<u32>) {
+        self.link.send(&Message::Stop, out);
+        self.result.failure = Some((failure, index));
+        self.result.found_at = Some(now.saturating_sub(self.t0));
+        self.result.halt_confirmed = Some(false);
+        let until = now + (self.plan.period * 3).max(STOP_CONFIRMATION);
+        self.phase = Phase::Stopping {
+            until,
+            stopped: now,
+        };
+    }
+
+    /// A feedback: the setpoints it says were applied, recorded; a failure if it says what
+    /// cannot be.
     fn feedback(&mut self, f: &Feedback) -> Option<(Failure, Option<u32>)> {
-        let measured = Joints::from(f.joints);
+        self.result.last_feedback = Some(*f);
         // Until the device says it streams, a count it gives is from an earlier stream.
         self.streaming |= f.state == State::Streaming;
-        let applied = f.applied.filter(|_| self.streaming);
-        if let Some(index) = applied {
-            let from = self.applied().map_or(0, |a| a + 1);
-            for k in from..=index.min(self.count().saturating_sub(1)) {
-                let commanded = Joints::from(self.plan.setpoints[k as usize].joints);
-                let this = k == index;
-                self.result.applied.push(Applied {
-                    index: k,
-                    commanded,
-                    measured: this.then_some(measured),
-                    suction: this.then_some(f.suction),
-                });
-                if this {
-                    // A joint that is not a number is as far from where it was sent as can be.
-                    let error = (measured - commanded)
-                        .map(|e| if e.is_finite() { e } else { f64::INFINITY });
-                    let joint = error.iamax();
-                    let worst = error[joint].abs();
-                    self.result.max_following_error = self.result.max_following_error.max(worst);
-                    if worst > self.max_following_error {
-                        return Some((
-                            Failure::Following {
-                                joint,
-                                error: worst,
-                            },
-                            Some(k),
-                        ));
-                    }
-                }
-            }
+        let index = f.applied.filter(|_| self.streaming)?;
+        let from = self.next_to_apply();
+        if index >= self.result.sent || index.saturating_add(1) < from {
+            let reason = format!(
+                "the device reports setpoint {index} applied, with {} sent and {} applied before",
+                self.result.sent, from
+            );
+            return Some((Failure::Link { reason }, Some(from)));
+        }
+        let measured = Joints::from(f.joints);
+        for k in from..=index {
+            let commanded = Joints::from(self.plan.setpoints[k as usize].joints);
+            let this = k == index;
+            self.result.applied.push(Applied {
+                index: k,
+                commanded,
+                measured: this.then_some(measured),
+                suction: this.then_some(f.suction),
+            });
+        }
+        if self.anchor.is_none() {
+            // The device played setpoint 0 `index` periods before this.
+            self.anchor = Some(self.now.saturating_sub(self.plan.period * index));
+        }
+        // A joint that is not a number is as far from where it was sent as can be.
+        let commanded = Joints::from(self.plan.setpoints[index as usize].joints);
+        let error = (measured - commanded).map(|e| if e.is_finite() { e } else { f64::INFINITY });
+        let joint = error.iamax();
+        let worst = error[joint].abs();
+        self.result.max_following_error = self.result.max_following_error.max(worst);
+        if worst > self.max_following_error {
+            return Some((
+                Failure::Following {
+                    joint,
+                    error: worst,
+                },
+                Some(index),
+            ));
         }
         // The queue's depth while the host still has setpoints to send (at the end it drains).
-        let feeding = self.result.sent < self.count();
-        if f.state == State::Streaming && self.applied().is_some() && feeding {
+        if f.state == State::Streaming && self.result.sent < self.count() {
             let q = self.result.min_queue.get_or_insert(f.queue);
             *q = (*q).min(f.queue);
         }
-        self.result.last_feedback = Some(*f);
         None
+    }
+
+    /// What arrived while streaming: a failure found, or the end of the stream.
+    fn received(&mut self, now: Duration, received: Received, out: &mut Vec<u8>) -> bool {
+        let at = self.next_to_apply();
+        match received {
+            Received::Damaged => {}
+            Received::Lost(n) => {
+                let s = if n == 1 { "" } else { "s" };
+                let reason = format!("{n} frame{s} from the device lost or damaged");
+                self.fail(now, out, Failure::Link { reason }, Some(at));
+            }
+            Received::Message(Message::Fault(fault)) => {
+                let index = fault.index.filter(|i| *i < self.count()).or(Some(at));
+                // The device has halted already; stop all the same.
+                self.fail(now, out, Failure::Device { fault }, index);
+            }
+            Received::Message(Message::Feedback(f)) => {
+                self.last_heard = now;
+                if let Some((failure, index)) = self.feedback(&f) {
+                    self.fail(now, out, failure, index);
+                } else if f.state == State::Faulted {
+                    let reason = "the device reports a fault it did not send".to_string();
+                    self.fail(now, out, Failure::Link { reason }, Some(at));
+                } else if f.state == State::Ready
+                    && self.applied() == Some(self.count().saturating_sub(1))
+                {
+                    return true;
+                }
+            }
+            Received::Message(_) => self.last_heard = now,
+        }
+        false
+    }
+
+    /// Enabling: what arrived, until the device says its drives are on.
+    fn enabling(&mut self, now: Duration, since: Duration, arrived: &[u8], out: &mut Vec<u8>) {
+        for received in self.link.receive(arrived) {
+            match received {
+                Received::Message(Message::Feedback(f)) if f.state == State::Ready => {
+                    // Ready: the stream opens, and the prefill goes at once.
+                    self.last_heard = now;
+                    self.t0 = now;
+                    let period_us = self.plan.period.as_micros().min(u128::from(u32::MAX)) as u32;
+                    let prefill = self.lead.min(self.count()).max(1) as u16;
+                    self.link.send(&Message::Stream { period_us, prefill }, out);
+                    self.phase = Phase::Streaming;
+                    return;
+                }
+                Received::Message(Message::Fault(fault)) => {
+                    return self.fail(now, out, Failure::Device { fault }, Some(0));
+                }
+                Received::Lost(n) => {
+                    let reason = format!("{n} frames from the device lost as it enabled");
+                    return self.fail(now, out, Failure::Link { reason }, Some(0));
+                }
+                _ => {}
+            }
+        }
+        if now > since + STARTUP {
+            let reason = "the device did not switch its drives on within 1 s".to_string();
+            self.fail(now, out, Failure::Link { reason }, Some(0));
+        }
+    }
+
+    /// Stopping: what arrived is recorded, until the device says it halted; stop again every
+    /// period.
+    fn stopping(&mut self, now: Duration, arrived: &[u8], out: &mut Vec<u8>) -> bool {
+        let Phase::Stopping { until, stopped } = self.phase else {
+            return false;
+        };
+        for received in self.link.receive(arrived) {
+            if let Received::Message(Message::Feedback(f)) = received {
+                let _ = self.feedback(&f);
+                if f.state != State::Streaming {
+                    self.result.halt_confirmed = Some(true);
+                    return true;
+                }
+            }
+        }
+        if now >= until {
+            return true;
+        }
+        if now >= stopped + self.plan.period {
+            self.link.send(&Message::Stop, out);
+            self.phase = Phase::Stopping {
+                until,
+                stopped: now,
+            };
+        }
+        false
     }
 }
 
@@ -347,64 +467,48 @@ impl Machine for Streamer<'_> {
     fn tick(&mut self, now: Duration, arrived: &[u8]) -> Step<Streamed> {
         let mut out = Vec::new();
         self.now = now;
-        if self.phase == Phase::Start {
-            self.phase = Phase::Streaming;
-            self.t0 = now;
-            self.last_heard = now;
-            let period_us = self.plan.period.as_micros().min(u128::from(u32::MAX)) as u32;
-            self.link.send(&Message::Enable { on: true }, &mut out);
-            self.link.send(
-                &Message::Stream {
-                    period_us,
-                    prefill: self.lead.min(self.count()).max(1) as u16,
-                },
-                &mut out,
-            );
+        let mut arrived = arrived;
+        match self.phase {
+            Phase::Start => {
+                self.link.send(&Message::Enable { on: true }, &mut out);
+                self.phase = Phase::Enabling { since: now };
+                self.last_sent = now;
+                return Step::send(out);
+            }
+            Phase::Enabling { since } => {
+                self.enabling(now, since, arrived, &mut out);
+                if self.phase != Phase::Streaming {
+                    return Step::send(out);
+                }
+                // Ready: on to the stream, whose prefill goes out with it.
+                arrived = &[];
+            }
+            Phase::Stopping { .. } => {
+                if self.stopping(now, arrived, &mut out) {
+                    return Step::done(out, self.finish(now));
+                }
+                return Step::send(out);
+            }
+            Phase::Done => return Step::done(out, self.finish(now)),
+            Phase::Streaming => {}
         }
         for received in self.link.receive(arrived) {
             if matches!(self.phase, Phase::Stopping { .. }) {
-                if self.confirms(&received) {
-                    return self.end(now, out);
+                // The rest of what arrived counts towards the confirmation.
+                if let Received::Message(Message::Feedback(f)) = &received {
+                    let _ = self.feedback(f);
+                    if f.state != State::Streaming {
+                        self.result.halt_confirmed = Some(true);
+                        return Step::done(out, self.finish(now));
+                    }
                 }
                 continue;
             }
-            let at = self.next_to_apply();
-            match received {
-                Received::Damaged => {}
-                Received::Lost(n) => {
-                    let s = if n == 1 { "" } else { "s" };
-                    let reason = format!("{n} frame{s} from the device lost or damaged");
-                    self.fail(now, &mut out, Failure::Link { reason }, Some(at));
-                }
-                Received::Message(Message::Fault(fault)) => {
-                    let index = fault.index.or(Some(at));
-                    // The device has halted already; stop all the same.
-                    self.fail(now, &mut out, Failure::Device { fault }, index);
-                }
-                Received::Message(Message::Feedback(f)) => {
-                    self.last_heard = now;
-                    let result = self.feedback(&f);
-                    if self.anchor.is_none() && self.applied().is_some() {
-                        self.anchor = Some(now);
-                    }
-                    if let Some((failure, index)) = result {
-                        self.fail(now, &mut out, failure, index);
-                    } else if f.state == State::Faulted {
-                        let reason = "the device reports a fault it did not send".to_string();
-                        self.fail(now, &mut out, Failure::Link { reason }, Some(at));
-                    } else if f.state == State::Ready
-                        && self.applied() == Some(self.count().saturating_sub(1))
-                    {
-                        return Step::done(out, self.finish(now, None));
-                    }
-                }
-                Received::Message(_) => self.last_heard = now,
+            if self.received(now, received, &mut out) {
+                return Step::done(out, self.finish(now));
             }
         }
-        if let Phase::Stopping { until } = self.phase {
-            if now >= until {
-                return self.end(now, out);
-            }
+        if matches!(self.phase, Phase::Stopping { .. }) {
             return Step::send(out);
         }
         if now > self.last_heard + self.silence_allowed() {
@@ -415,11 +519,7 @@ impl Machine for Streamer<'_> {
             return Step::send(out);
         }
         let before = self.result.sent;
-        while self.result.sent < self.count() && self.due(self.result.sent) <= now {
-            let in_flight = self.result.sent.saturating_sub(self.next_to_apply());
-            if in_flight >= self.capacity {
-                break;
-            }
+        while self.may_send(now) {
             let k = self.result.sent;
             if k >= self.lead {
                 self.result
@@ -434,8 +534,8 @@ impl Machine for Streamer<'_> {
         }
         if self.result.sent > before {
             self.last_sent = now;
-        } else if now >= self.last_sent + self.plan.period {
-            // Nothing due: the watchdog is fed all the same.
+        } else if now >= self.last_sent + self.keepalive {
+            // Nothing went out for a while: the watchdog is fed all the same.
             self.link.send(&Message::Heartbeat, &mut out);
             self.last_sent = now;
         }
@@ -443,16 +543,19 @@ impl Machine for Streamer<'_> {
     }
 
     fn next_wake(&self) -> Duration {
-        if let Phase::Stopping { until } = self.phase {
-            return until;
+        match self.phase {
+            Phase::Stopping { until, stopped } => return until.min(stopped + self.plan.period),
+            Phase::Enabling { since } => {
+                return (since + STARTUP).min(self.last_sent + self.keepalive);
+            }
+            Phase::Start | Phase::Done => return self.now,
+            Phase::Streaming => {}
         }
-        let send = if self.result.sent < self.count() {
-            self.due(self.result.sent)
-        } else {
-            self.last_sent + self.plan.period
-        };
+        let k = self.result.sent;
+        let room = k < self.count() && k.saturating_sub(self.next_to_apply()) < self.capacity;
+        let send = if room { self.due(k) } else { Duration::MAX };
         send.min(self.last_heard + self.silence_allowed() + Duration::from_micros(1))
-            .min(self.last_sent + self.plan.period)
+            .min(self.last_sent + self.keepalive)
     }
 
     fn awaiting(&self) -> bool {
@@ -462,29 +565,36 @@ impl Machine for Streamer<'_> {
             Phase::Streaming => {
                 (self.applied()).is_none_or(|a| a < self.playing(self.now) || a == last)
             }
-            Phase::Stopping { .. } => true,
+            Phase::Enabling { .. } | Phase::Stopping { .. } => true,
             Phase::Start | Phase::Done => false,
         }
     }
 
     fn interrupt(&mut self, now: Duration) -> Step<Streamed> {
         let mut out = Vec::new();
-        if self.phase == Phase::Streaming {
-            let at = self.next_to_apply();
-            self.fail(now, &mut out, Failure::Interrupted, Some(at));
+        match self.phase {
+            // Nothing has moved: nothing to stop.
+            Phase::Start => {
+                self.result.failure = Some((Failure::Interrupted, Some(0)));
+                return Step::done(out, self.finish(now));
+            }
+            Phase::Enabling { .. } | Phase::Streaming => {
+                let at = self.next_to_apply();
+                self.fail(now, &mut out, Failure::Interrupted, Some(at));
+            }
+            Phase::Stopping { .. } | Phase::Done => {}
         }
         Step::send(out)
     }
 
     fn link_failed(&mut self, now: Duration, error: &io::Error) -> Streamed {
         // A failure found before the port failed is the one to report.
-        let failure = self.result.failure.take().or_else(|| {
+        if self.result.failure.is_none() {
             let reason = super::port_words(error);
-            Some((Failure::Link { reason }, Some(self.next_to_apply())))
-        });
-        if self.result.found_at.is_none() {
+            self.result.failure = Some((Failure::Link { reason }, Some(self.next_to_apply())));
             self.result.found_at = Some(now.saturating_sub(self.t0));
         }
-        self.finish(now, failure)
+        self.result.halt_confirmed = None;
+        self.finish(now)
     }
 }

@@ -268,18 +268,14 @@ fn a_deaf_device_halts_on_its_watchdog_and_the_host_hears_it() {
             Line::Clear
         }
     });
-    let kind = match &streamed.failure {
-        Some((Failure::Device { fault }, _)) => Some(fault.kind),
-        Some((Failure::Link { .. }, _)) => None,
-        other => panic!("{other:?}"),
+    // The device's queue and watchdog run out at the same 100 ms; its report reaches the host
+    // (only the host's frames are lost).
+    let Some((Failure::Device { fault }, _)) = &streamed.failure else {
+        panic!("{:?}", streamed.failure);
     };
-    // Either the device's report arrives, or the host finds the lost frames first.
     assert!(
-        kind.is_none_or(|k| matches!(
-            k,
-            FaultKind::Underrun | FaultKind::Watchdog | FaultKind::FrameLost
-        )),
-        "{kind:?}"
+        matches!(fault.kind, FaultKind::Underrun | FaultKind::Watchdog),
+        "{fault:?}"
     );
     assert_eq!(device.state(), State::Faulted);
 }
@@ -314,4 +310,206 @@ fn an_interrupt_stops_the_arm_at_once() {
     }
     assert_eq!(device.joints(), moving);
     assert_ne!(moving, Joints::zeros());
+}
+
+/// A streamer on `plan`, past its start (drives on, the device ready): the bytes it sent, and
+/// a device-side link to answer it with.
+fn opened<'a>(link: &'a mut Link, plan: &'a Setpoints) -> (Streamer<'a>, Link, Vec<u8>) {
+    let mut streamer = Streamer::new(link, plan, &welcome(), 0.1);
+    let mut device = Link::new();
+    assert!(streamer.tick(Duration::ZERO, &[]).done.is_none(), "enables");
+    let ready = feedback(&mut device, State::Ready, None, &plan.setpoints[0].joints);
+    let sent = streamer.tick(MS, &ready).send;
+    (streamer, device, sent)
+}
+
+/// What the simulated arm says of itself.
+fn welcome() -> crate::protocol::Welcome {
+    crate::protocol::Welcome {
+        version: crate::protocol::VERSION,
+        dof: 6,
+        queue: 64,
+        watchdog_ms: 100,
+        min_period_us: 1_000,
+        max_period_us: 100_000,
+        simulated: true,
+    }
+}
+
+/// A feedback frame from `device`.
+fn feedback(device: &mut Link, state: State, applied: Option<u32>, joints: &[f64; 6]) -> Vec<u8> {
+    let mut bytes = Vec::new();
+    let f = crate::protocol::Feedback {
+        time_us: 0,
+        applied,
+        joints: *joints,
+        suction: false,
+        state,
+        fault: None,
+        queue: 0,
+    };
+    device.send(&crate::protocol::Message::Feedback(f), &mut bytes);
+    bytes
+}
+
+/// The setpoint indices in `bytes` from the host.
+fn setpoints_in(bytes: &[u8]) -> Vec<u32> {
+    (Link::new().receive(bytes).into_iter())
+        .filter_map(|r| match r {
+            crate::link::Received::Message(crate::protocol::Message::Setpoint(s)) => Some(s.index),
+            _ => None,
+        })
+        .collect()
+}
+
+#[test]
+fn the_stream_waits_for_the_drives_and_a_ctrl_c_before_it_sends_nothing() {
+    let (_, plan) = fixtures();
+    let mut link = Link::new();
+    let (_, _, sent) = opened(&mut link, &plan);
+    // Ready: the stream opens, and the prefill (100 ms) goes at once.
+    assert_eq!(setpoints_in(&sent), (0..5).collect::<Vec<_>>());
+    // Interrupted before it starts, it ends at once and sends nothing at all.
+    let mut link = Link::new();
+    let mut streamer = Streamer::new(&mut link, &plan, &welcome(), 0.1);
+    let step = streamer.interrupt(Duration::ZERO);
+    assert!(step.send.is_empty());
+    let streamed = step.done.expect("done at once");
+    assert_eq!(streamed.failure.map(|f| f.0), Some(Failure::Interrupted));
+    assert_eq!(streamed.sent, 0);
+}
+
+#[test]
+fn a_device_that_reports_what_it_was_not_sent_fails_the_run() {
+    let (_, plan) = fixtures();
+    let q = plan.setpoints[0].joints;
+    for (claimed, first) in [(u32::MAX, None), (5, None), (1, Some(3))] {
+        let mut link = Link::new();
+        let (mut streamer, mut device, _) = opened(&mut link, &plan);
+        let mut now = 2 * MS;
+        if let Some(first) = first {
+            // Setpoints 0 to 3 applied, as it goes.
+            for k in 0..=first {
+                let bytes = feedback(
+                    &mut device,
+                    State::Streaming,
+                    Some(k),
+                    &plan.setpoints[k as usize].joints,
+                );
+                assert!(streamer.tick(now, &bytes).done.is_none());
+                now += 20 * MS;
+            }
+        }
+        // Then: setpoint u32::MAX, or 5 of the 5 sent (0 to 4), or back to 1.
+        let bytes = feedback(&mut device, State::Streaming, Some(claimed), &q);
+        streamer.tick(now, &bytes);
+        let done = streamer.tick(now + 200 * MS, &[]).done.expect("stopped");
+        let Some((Failure::Link { reason }, _)) = &done.failure else {
+            panic!("{claimed}: {:?}", done.failure);
+        };
+        assert!(
+            reason.contains(&format!("setpoint {claimed} applied")),
+            "{reason}"
+        );
+    }
+}
+
+#[test]
+fn the_schedule_starts_when_setpoint_0_was_played_and_feedback_tops_the_queue_up() {
+    let (_, plan) = fixtures();
+    let mut link = Link::new();
+    let (mut streamer, mut device, _) = opened(&mut link, &plan);
+    // The first feedback read late, at 50 ms, says setpoint 2 is applied: setpoint 0 was played
+    // at 10 ms, so 5 was due at 10, 6 at 30 and 7 at 50: all three go now.
+    let q = plan.setpoints[2].joints;
+    let sent = streamer
+        .tick(
+            50 * MS,
+            &feedback(&mut device, State::Streaming, Some(2), &q),
+        )
+        .send;
+    assert_eq!(setpoints_in(&sent), vec![5, 6, 7]);
+    // A device whose clock runs ahead: applied 7 at 60 ms (due: 150 ms). The host tops the
+    // queue up to the lead at once instead of waiting for its deadlines.
+    let q = plan.setpoints[7].joints;
+    let sent = streamer
+        .tick(
+            60 * MS,
+            &feedback(&mut device, State::Streaming, Some(7), &q),
+        )
+        .send;
+    assert_eq!(setpoints_in(&sent), vec![8, 9, 10, 11, 12]);
+}
+
+#[test]
+fn a_welcome_to_a_hello_asked_again_does_not_break_the_handshake() {
+    let (mut device, _) = fixtures();
+    let mut link = Link::new();
+    let mut connect = Connect::new(&mut link);
+    // The first hello goes unanswered for 500 ms; then both reach the device together.
+    let first = connect.tick(Duration::ZERO, &[]).send;
+    let second = connect.tick(600 * MS, &[]).send;
+    let mut both = first;
+    both.extend(second);
+    let answer = device.tick(600 * MS, &both);
+    let mut now = 600 * MS;
+    let mut to_device = connect.tick(now, &answer).send;
+    let info = loop {
+        now += MS;
+        let back = device.tick(now, &std::mem::take(&mut to_device));
+        let step = connect.tick(now, &back);
+        if let Some(done) = step.done {
+            break done;
+        }
+        to_device = step.send;
+        assert!(now < 5000 * MS, "never done");
+    };
+    let info = info.expect("a session, though the device numbered its frames twice from 0");
+    assert_eq!(info.blocks.map(|b| b.len()), Some(1));
+}
+
+#[test]
+fn a_world_asked_again_is_counted_afresh() {
+    let mut link = Link::new();
+    let mut device = Link::new();
+    let (welcome, feedback) = {
+        let (mut d, _) = fixtures();
+        let mut l = Link::new();
+        let (info, _) = connect(&mut d, &mut l);
+        (info.welcome, info.feedback)
+    };
+    let mut query = Connect::world(&mut link, welcome, feedback);
+    assert!(query.tick(Duration::ZERO, &[]).done.is_none(), "asks");
+    let block = |index: u16, name: &str| {
+        crate::protocol::Message::Block(crate::protocol::Block {
+            index,
+            name: crate::protocol::text(name),
+            position: [0.0; 3],
+            yaw: 0.0,
+            size: [30.0; 3],
+            held: false,
+        })
+    };
+    // The first answer stops after one block of two; the question is asked again.
+    let mut bytes = Vec::new();
+    device.send(&crate::protocol::Message::World { count: 2 }, &mut bytes);
+    device.send(&block(0, "b1"), &mut bytes);
+    assert!(query.tick(MS, &bytes).done.is_none());
+    assert!(query.tick(600 * MS, &[]).done.is_none(), "asks again");
+    let mut bytes = Vec::new();
+    device.send(&crate::protocol::Message::World { count: 2 }, &mut bytes);
+    device.send(&block(0, "b1"), &mut bytes);
+    device.send(&block(1, "b2"), &mut bytes);
+    let info = query
+        .tick(601 * MS, &bytes)
+        .done
+        .expect("answered")
+        .expect("a world");
+    let names: Vec<String> = info
+        .blocks
+        .iter()
+        .flatten()
+        .map(|b| b.name.to_string())
+        .collect();
+    assert_eq!(names, ["b1", "b2"]);
 }

@@ -277,7 +277,13 @@ impl<'t> Iterator for Ticks<'t> {
         let trajectory = self.trajectory;
         let events = &trajectory.events;
         let first = self.next_event;
-        while events.get(self.next_event).is_some_and(|e| e.time <= t) {
+        // The last tick takes every event left, also one less than a microsecond before the
+        // end (which has no tick of its own then).
+        let last = self.k == self.steps + usize::from(self.end.is_some());
+        while events
+            .get(self.next_event)
+            .is_some_and(|e| e.time <= t || last)
+        {
             if let EventKind::Suction(on) = events[self.next_event].kind {
                 self.suction = on;
             }
@@ -386,6 +392,16 @@ mod tests {
         // The tool is the one of the segment running at each tick.
         let tools: Vec<f64> = ticks.iter().map(|t| t.tool.translation.z).collect();
         assert_eq!(tools, vec![0.0, 0.0, 1.0, 2.0, 2.0, 3.0, 3.0]);
+        // An event within a microsecond of the end, after the last tick on the grid, comes with
+        // that tick: the last.
+        let mut late = holds(&[0.02, 0.020_000_5]);
+        let switch = late.events.len() - 1;
+        late.events[switch].time = 0.040_000_5;
+        let ticks: Vec<Tick<'_>> = late.ticks(0.01).collect();
+        assert_eq!(
+            ticks.last().map(|t| (t.t, t.events.len(), t.suction)),
+            Some((0.04, 1, false))
+        );
         // A trajectory that starts with the suction on says so before any event.
         let mut on = holds(&[]);
         on.start_suction = true;

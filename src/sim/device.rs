@@ -516,28 +516,26 @@ impl Device {
             self.halt(now, report, out);
             return false;
         }
-        self.joints = q;
-        self.velocity = velocity;
-        self.applied = Some(sp.index);
+        // The world as it would be there: what the cup carries, takes or lets go.
         let flange = self.robot.flange(&q);
-        self.world.carry(&flange);
+        let mut world = self.world.clone();
+        world.carry(&flange);
         if sp.suction != self.suction {
-            self.world
-                .switch_suction(sp.suction, &flange, self.robot.suction());
-            self.suction = sp.suction;
+            world.switch_suction(sp.suction, &flange, self.robot.suction());
         }
-        let held = self.world.held.map(|h| h.block);
+        let held = world.held.map(|h| h.block);
         let probe = self
             .collider
-            .probe(&q, &Isometry3::identity(), &self.world.blocks, held);
+            .probe(&q, &Isometry3::identity(), &world.blocks, held);
         if let Some(hit) = probe.hits.first() {
+            // The arm stops short of the contact, where it was, as for a limit.
             let report = Report {
                 index: Some(sp.index),
                 value: -hit.depth,
                 ..Report::new(
                     FaultKind::Collision,
                     format!(
-                        "the {} hits the {} ({:.1} mm deep)",
+                        "the {} would hit the {} ({:.1} mm deep)",
                         hit.between.0, hit.between.1, hit.depth
                     ),
                 )
@@ -545,6 +543,11 @@ impl Device {
             self.halt(now, report, out);
             return false;
         }
+        self.joints = q;
+        self.velocity = velocity;
+        self.applied = Some(sp.index);
+        self.world = world;
+        self.suction = sp.suction;
         self.feedback(now, out);
         true
     }

@@ -319,6 +319,19 @@ fn a_setpoint_into_an_obstacle_is_a_collision() {
         .collect();
     let answers = stream(&mut d, &mut host, &sps, period);
     assert_eq!(faults(&answers), vec![FaultKind::Collision]);
+    // It stopped short of the wall: where it stands, nothing touches.
+    let fault = answers.iter().find_map(|m| match m {
+        Message::Fault(f) => f.index,
+        _ => None,
+    });
+    let before = fault
+        .and_then(|k| k.checked_sub(1))
+        .expect("a setpoint before the contact");
+    assert_eq!(d.joints(), Joints::from(sps[before as usize].joints));
+    let wall_scene = load_source(Path::new("s.arm"), SCENE, &MemoryLoader::new(), &robot);
+    let walled = crate::collision::Collider::new(&robot, &wall_scene.mission.scene);
+    let here = walled.probe(&d.joints(), &nalgebra::Isometry3::identity(), &[], None);
+    assert!(here.hits.is_empty(), "{here:?}");
     let detail = answers.iter().find_map(|m| match m {
         Message::Fault(f) => Some(f.detail.to_string()),
         _ => None,

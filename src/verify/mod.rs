@@ -26,6 +26,7 @@ use crate::plan::spline::JointState;
 use crate::plan::trajectory::{EventKind, Motion, Trajectory};
 use crate::robot::{DOF, Joints, Robot, Singularities};
 use crate::state::ArmState;
+use crate::world::World;
 
 /// Sampling period of the dense checks, s.
 pub const SAMPLE_PERIOD: f64 = 1e-3;
@@ -84,6 +85,8 @@ pub struct Report {
     pub samples: usize,
     /// Collision probes made.
     pub probes: usize,
+    /// The world as the plan leaves it: blocks carried, set down and settled.
+    pub world: Option<World>,
 }
 
 /// The first contact of a motion and when it happened (s).
@@ -404,9 +407,9 @@ fn collisions(
     speeds: &[Joints],
     report: &mut Report,
 ) {
-    if robot.collision().links.is_empty() {
-        return;
-    }
+    // Without a collision model there is nothing to probe, but the world still follows the
+    // suction: the plan's end state comes from here.
+    let probing = !robot.collision().links.is_empty();
     let obstacles = Collider::new(robot, &mission.scene);
     let mut world = start.world.clone();
     let mut first_hit: Vec<Option<(f64, Hit)>> = vec![None; mission.instructions.len()];
@@ -421,68 +424,70 @@ fn collisions(
         let arms = lever_arms(robot, &tool, largest_block);
         // Two moving parts can close on each other at the sum of their speeds.
         let bound = 2.0 * (0..DOF).map(|j| speeds[k][j] * arms[j]).sum::<f64>() * 1.05;
-        let mut probe_at = |t: f64, report: &mut Report| -> (f64, bool) {
-            let q = seg.sample(t).q;
-            world.carry(&robot.flange(&q));
-            let held = world.held.map(|h| h.block);
-            let probe: Probe = obstacles.probe(&q, &tool, &world.blocks, held);
-            report.probes += 1;
-            let time = seg.start + t;
-            let mut lowest = false;
-            if let Some(Nearest { distance, between }) = probe.nearest {
-                if report
-                    .min_clearance
-                    .as_ref()
-                    .is_none_or(|c| distance < c.mm)
-                {
-                    lowest = true;
-                    report.min_clearance = Some(Clearance {
-                        mm: distance,
-                        between,
-                        time,
-                        instruction: seg.instruction,
-                    });
+        if probing {
+            let mut probe_at = |t: f64, report: &mut Report| -> (f64, bool) {
+                let q = seg.sample(t).q;
+                world.carry(&robot.flange(&q));
+                let held = world.held.map(|h| h.block);
+                let probe: Probe = obstacles.probe(&q, &tool, &world.blocks, held);
+                report.probes += 1;
+                let time = seg.start + t;
+                let mut lowest = false;
+                if let Some(Nearest { distance, between }) = probe.nearest {
+                    if report
+                        .min_clearance
+                        .as_ref()
+                        .is_none_or(|c| distance < c.mm)
+                    {
+                        lowest = true;
+                        report.min_clearance = Some(Clearance {
+                            mm: distance,
+                            between,
+                            time,
+                            instruction: seg.instruction,
+                        });
+                    }
                 }
-            }
-            if let Some(contact) = probe.hits.into_iter().next() {
-                // The first contact says where; the deepest says how bad.
-                match &mut first_hit[seg.instruction] {
-                    Some((deepest, _)) => *deepest = deepest.max(contact.depth),
-                    none => *none = Some((contact.depth, Hit { contact, time })),
+                if let Some(contact) = probe.hits.into_iter().next() {
+                    // The first contact says where; the deepest says how bad.
+                    match &mut first_hit[seg.instruction] {
+                        Some((deepest, _)) => *deepest = deepest.max(contact.depth),
+                        none => *none = Some((contact.depth, Hit { contact, time })),
+                    }
                 }
-            }
-            (probe.margin, lowest)
-        };
-        let mut t = 0.0;
-        let mut times = Vec::new();
-        // Which of `times` found the lowest clearance so far, if one in this segment did.
-        let mut lowest = None;
-        loop {
-            let (margin, is_lowest) = probe_at(t, report);
-            if is_lowest {
-                lowest = Some(times.len());
-            }
-            times.push(t);
-            if t >= seg.duration {
-                break;
-            }
-            let step = if bound > 0.0 {
-                ((margin - NEAR) / bound).max(SAMPLE_PERIOD)
-            } else {
-                f64::INFINITY
+                (probe.margin, lowest)
             };
-            t = (t + step).min(seg.duration);
-        }
-        // Probes far from everything are sparse; between the neighbours of the one with the
-        // lowest clearance, look again every sample period, so that the reported minimum is the
-        // one the arm really comes to.
-        if let Some(i) = lowest {
-            let from = times[i.saturating_sub(1)];
-            let to = times[(i + 1).min(times.len() - 1)];
-            let mut t = from + SAMPLE_PERIOD;
-            while t < to {
-                probe_at(t, report);
-                t += SAMPLE_PERIOD;
+            let mut t = 0.0;
+            let mut times = Vec::new();
+            // Which of `times` found the lowest clearance so far, if one in this segment did.
+            let mut lowest = None;
+            loop {
+                let (margin, is_lowest) = probe_at(t, report);
+                if is_lowest {
+                    lowest = Some(times.len());
+                }
+                times.push(t);
+                if t >= seg.duration {
+                    break;
+                }
+                let step = if bound > 0.0 {
+                    ((margin - NEAR) / bound).max(SAMPLE_PERIOD)
+                } else {
+                    f64::INFINITY
+                };
+                t = (t + step).min(seg.duration);
+            }
+            // Probes far from everything are sparse; between the neighbours of the one with the
+            // lowest clearance, look again every sample period, so that the reported minimum is the
+            // one the arm really comes to.
+            if let Some(i) = lowest {
+                let from = times[i.saturating_sub(1)];
+                let to = times[(i + 1).min(times.len() - 1)];
+                let mut t = from + SAMPLE_PERIOD;
+                while t < to {
+                    probe_at(t, report);
+                    t += SAMPLE_PERIOD;
+                }
             }
         }
         // An event happens after the arm has been probed where it is (which also probes the
@@ -493,6 +498,9 @@ fn collisions(
             world.switch_suction(*on, &flange, robot.suction());
         }
     }
+    let end = trajectory.sample(trajectory.duration()).state.q;
+    world.carry(&robot.flange(&end));
+    report.world = Some(world);
     report_hits(first_hit, mission, report);
 }
 

@@ -68,7 +68,6 @@ pub fn evaluate(expect: &Expect, world: &World) -> Verdict {
             )
         }
     };
-    let (goal, yaw, what, expected) = (goal, yaw, what, expected);
     if held(expect.block) {
         return still_held(expected, format!("`{name}` is still in the cup"));
     }
