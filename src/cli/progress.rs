@@ -14,8 +14,8 @@ const FRAME: Duration = Duration::from_millis(50);
 
 #[derive(Debug, Default)]
 struct Shared {
-    /// Where the run is, ms, and the words beside the bar.
-    position: Option<(u64, String)>,
+    /// Where the run is and how long it is, ms, and the words beside the bar.
+    position: Option<(u64, u64, String)>,
     /// Lines to print, in order.
     lines: Vec<String>,
     done: bool,
@@ -39,10 +39,10 @@ impl Progress {
         }
     }
 
-    /// The run is at `position_ms`, with `message` beside the bar.
-    pub(crate) fn update(&self, position_ms: u64, message: String) {
+    /// The run is at `position_ms` of `total_ms`, with `message` beside the bar.
+    pub(crate) fn update(&self, position_ms: u64, total_ms: u64, message: String) {
         if let Ok(mut s) = self.shared.lock() {
-            s.position = Some((position_ms, message));
+            s.position = Some((position_ms, total_ms, message));
         }
     }
 
@@ -96,7 +96,8 @@ fn draw(shared: &Mutex<Shared>, total: f64, visible: bool) {
                 bar.println(line);
             }
         }
-        if let Some((ms, message)) = position {
+        if let Some((ms, total, message)) = position {
+            bar.set_length(total.max(1));
             bar.set_position(ms);
             bar.set_message(message);
         }

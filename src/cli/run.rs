@@ -422,7 +422,7 @@ impl Report<'_> {
             t.as_secs_f64(),
             total.as_secs_f64()
         );
-        bar.update(t.as_millis() as u64, message);
+        bar.update(t.as_millis() as u64, total.as_millis() as u64, message);
     }
 
     /// The statement setpoint `index` of `plan` comes from.
