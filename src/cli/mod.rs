@@ -102,6 +102,12 @@ pub fn run() -> ExitCode {
     }
 }
 
+/// Says that the script at `path` cannot be read: a usage error (exit 2).
+fn unreadable(path: &std::path::Path, e: &std::io::Error) -> Failure {
+    eprintln!("error: cannot read {}: {}", path.display(), io_reason(e));
+    Failure::Usage
+}
+
 /// An I/O error in words, without the OS error number.
 fn io_reason(e: &std::io::Error) -> String {
     match e.kind() {

@@ -78,14 +78,8 @@ pub(crate) fn run(args: &PlanArgs) -> Result<(), Failure> {
             return Err(Failure::Usage);
         }
     }
-    let result = check_file(&args.file, &robot, &start).map_err(|e| {
-        eprintln!(
-            "error: cannot read {}: {}",
-            args.file.display(),
-            super::io_reason(&e)
-        );
-        Failure::Usage
-    })?;
+    let result =
+        check_file(&args.file, &robot, &start).map_err(|e| super::unreadable(&args.file, &e))?;
     // A trajectory that fails its dense checks is still written out: the plot and the samples
     // are how one sees what goes wrong. The exit code says it may not run.
     if let Some(trajectory) = &result.trajectory {

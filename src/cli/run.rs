@@ -112,14 +112,8 @@ fn ms(d: Duration) -> String {
 
 pub(crate) fn run(args: &RunArgs) -> Result<(), Failure> {
     let robot = Robot::zju1();
-    let loaded = crate::lang::load(&args.file, &super::FsLoader, &robot).map_err(|e| {
-        eprintln!(
-            "error: cannot read {}: {}",
-            args.file.display(),
-            super::io_reason(&e)
-        );
-        Failure::Usage
-    })?;
+    let loaded = crate::lang::load(&args.file, &super::FsLoader, &robot)
+        .map_err(|e| super::unreadable(&args.file, &e))?;
     let zero = ArmState::new(&loaded.mission.scene, Joints::zeros());
     let checked = pipeline::run_loaded(&loaded, &robot, &zero);
     let report = Report {

@@ -71,14 +71,8 @@ pub(crate) fn run(args: &SimArgs) -> Result<(), Failure> {
 
 /// The scene of a script, which must elaborate without errors.
 fn load_scene(path: &std::path::Path, robot: &Robot) -> Result<Scene, Failure> {
-    let loaded = crate::lang::load(path, &super::FsLoader, robot).map_err(|e| {
-        eprintln!(
-            "error: cannot read {}: {}",
-            path.display(),
-            super::io_reason(&e)
-        );
-        Failure::Usage
-    })?;
+    let loaded = crate::lang::load(path, &super::FsLoader, robot)
+        .map_err(|e| super::unreadable(path, &e))?;
     if loaded.diagnostics.has_errors() {
         let list: Vec<&crate::diagnostic::Diagnostic> = loaded.diagnostics.sorted();
         let text = crate::diagnostic::render::render(
