@@ -40,8 +40,9 @@ const EXIT_CODES: &str = "Exit codes:
   1  the script failed its check (nothing was sent), an `expect` does not hold, the arm
      halted on a limit or a collision, the following error grew too large, or Ctrl-C
   2  usage: a bad argument, a script that cannot be read, a log that cannot be written
-  3  the link failed: the port could not be opened, the handshake failed, or the link was
-     lost mid-run (silence, lost or damaged frames, the device's watchdog or queue)";
+  3  the link failed: the port could not be opened, the handshake failed, the link was lost
+     mid-run (silence, lost or damaged frames, the device's watchdog or queue), or a
+     simulator did not say where its blocks are after the run";
 
 /// Arguments of `arm run`.
 #[derive(Debug, Args)]
