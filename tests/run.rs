@@ -667,6 +667,14 @@ fn a_link_cut_mid_run_is_a_link_failure_and_the_device_halts_on_its_watchdog() {
         v["faults"][0].as_str().unwrap_or("").contains("link"),
         "{v}"
     );
+    // The host finds it at once (its end hangs up), before the next feedback would be due.
+    let rows = log_rows(&f.log);
+    let heard_last = rows.last().map(|r| r.0).expect("rows");
+    let found = v["fault"]["found_s"].as_f64().expect("found_s");
+    assert!(
+        found <= heard_last + 2.0 * PERIOD.as_secs_f64(),
+        "{found} after {heard_last}"
+    );
     let cut = f.injected.first().expect("cut");
     let (kind, at, _) = halted(&f.events).expect("the device halted by itself");
     assert_eq!(kind, FaultKind::Watchdog);
