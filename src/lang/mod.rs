@@ -11,4 +11,4 @@ pub mod syntax;
 pub mod units;
 pub mod value;
 
-pub use elaborate::{Loaded, Loader, MemoryLoader, evaluate, load, load_source};
+pub use elaborate::{Entered, Loaded, Loader, MemoryLoader, Session, evaluate, load, load_source};

@@ -11,7 +11,10 @@ mod eval;
 mod motion;
 mod scene;
 mod scope;
+mod session;
 mod statements;
+
+pub use session::{Entered, Session};
 
 use std::collections::{HashMap, HashSet};
 use std::path::{Component, Path, PathBuf};
@@ -179,6 +182,9 @@ impl Default for Settings {
 enum Mode {
     Run,
     Declare,
+    /// A script loaded into a REPL session: its declarations are taken, and what it would
+    /// run is left out without a word.
+    Load,
 }
 
 /// Where elaboration is: names, settings, the calls it came through.
@@ -299,6 +305,11 @@ impl<'a> Elaborator<'a> {
 
     /// `import "path"`: loads and elaborates the file (once), then brings its names in.
     fn import(&mut self, path: &str, path_span: Span, ctx: &mut Ctx) {
+        self.import_as(path, path_span, ctx, Mode::Declare);
+    }
+
+    /// Loads and elaborates the file at `path` (once) in `mode`, then brings its names in.
+    fn import_as(&mut self, path: &str, path_span: Span, ctx: &mut Ctx, mode: Mode) {
         let importer = self.sources.file(ctx.env.file).path.clone();
         let resolved = normalize(&importer.parent().unwrap_or(Path::new("")).join(path));
         let identity = self.loader.identity(&resolved);
@@ -326,7 +337,7 @@ impl<'a> Elaborator<'a> {
                     let file = self.add_file(resolved.clone(), &text);
                     self.identities.insert(identity, file);
                     self.loading.push(file);
-                    self.elaborate_file(file, Mode::Declare);
+                    self.elaborate_file(file, mode);
                     self.loading.pop();
                     file
                 }
@@ -403,7 +414,12 @@ impl<'a> Elaborator<'a> {
     /// Checks, without values, the bodies of procedures no call expanded: everything that does
     /// not depend on the parameters is checked as it would be in a call.
     fn check_uncalled(&mut self) {
-        for id in 0..self.procs.len() {
+        self.check_uncalled_from(0);
+    }
+
+    /// [`Elaborator::check_uncalled`] for the procedures from `first` on.
+    fn check_uncalled_from(&mut self, first: ProcId) {
+        for id in first..self.procs.len() {
             let def = Rc::clone(&self.procs[id]);
             if def.expanded.get() {
                 continue;

@@ -64,6 +64,9 @@ impl Elaborator<'_> {
             self.work_exhausted(stmt.span, ctx);
             return;
         }
+        if ctx.mode == Mode::Load && runs(&stmt.kind) {
+            return;
+        }
         if ctx.mode == Mode::Declare && runs(&stmt.kind) {
             let d = Diagnostic::error(
                 Code::Import,

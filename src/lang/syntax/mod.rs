@@ -140,6 +140,22 @@ fn too_complex(text: &str) -> Option<(usize, &'static str)> {
     None
 }
 
+/// Whether `text` is a name the language can bind: a letter or `_`, then letters, digits and
+/// `_`, and not a reserved word.
+pub fn is_identifier(text: &str) -> bool {
+    ArmParser::parse(Rule::ident, text)
+        .ok()
+        .and_then(|mut pairs| pairs.next())
+        .is_some_and(|pair| pair.as_str().len() == text.len())
+}
+
+/// The words statements start with and the words of their options, for completion and help.
+pub const KEYWORDS: &[&str] = &[
+    "import", "let", "proc", "repeat", "for", "in", "moveJ", "moveL", "home", "via", "speed",
+    "accel", "jerk", "conf", "fly", "suction", "on", "off", "wait", "log", "tool", "linear",
+    "joint", "table", "obstacle", "box", "size", "block", "at", "expect", "within", "pi",
+];
+
 /// Parses a single expression (e.g. the `--from` joint state).
 pub fn parse_expr(file: FileId, text: &str) -> Result<ast::Expr, Diagnostic> {
     if let Some((at, why)) = too_complex(text) {

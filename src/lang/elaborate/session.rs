@@ -1,0 +1,409 @@
+//! A persistent elaboration, for the REPL: one top-level scope, the settings, the procedures
+//! and the scene kept from one input to the next.
+//!
+//! Every input (a line, or a block over several lines) is a source of its own (`<repl 3>`),
+//! so its diagnostics point into what was typed; its names are bound in the session's scope,
+//! where the next input sees them. An input with an error changes nothing: its bindings,
+//! procedures, settings and scene declarations are taken back. No "unused" warning is given
+//! for a top-level name, since a later input may use it.
+
+use std::collections::HashSet;
+use std::path::PathBuf;
+use std::rc::Rc;
+
+use nalgebra::Isometry3;
+
+use super::scope::{BindingInfo, Entry as Binding, Env, Frame, Item};
+use super::{Ctx, Elaborator, Loader, Mode, Settings};
+use crate::diagnostic::Diagnostics;
+use crate::lang::mission::{Limits, Mission, Scene};
+use crate::lang::source::{FileId, SourceMap, Span};
+use crate::lang::syntax;
+use crate::lang::value::Value;
+use crate::robot::Robot;
+
+/// What a binding made from outside the language is called in messages.
+const TAUGHT: &str = "taught point";
+
+/// One input, elaborated.
+#[derive(Debug)]
+pub struct Entered {
+    /// The input's source.
+    pub file: FileId,
+    /// Its instructions, in the session's scene. Empty when it had an error.
+    pub mission: Mission,
+    /// What elaboration found.
+    pub diagnostics: Diagnostics,
+}
+
+/// A persistent elaboration session.
+pub struct Session<'a> {
+    e: Elaborator<'a>,
+    /// The session's own pseudo-file: its top-level scope is the session's scope, and imports
+    /// typed at the prompt are relative to the working directory.
+    module: FileId,
+    settings: Settings,
+    /// Inputs so far (for their names).
+    inputs: usize,
+}
+
+/// What an input may change, to take back when it fails.
+struct Snapshot {
+    names: Frame,
+    poisoned: HashSet<String>,
+    scene: Scene,
+    procs: usize,
+    settings: Settings,
+}
+
+impl<'a> Session<'a> {
+    /// A session with nothing bound; imports and loads are read through `loader`.
+    pub fn new(robot: &'a Robot, loader: &'a dyn Loader) -> Session<'a> {
+        let mut e = Elaborator::new(robot, loader);
+        let module = e.add_file(PathBuf::from("<repl>"), "");
+        Session {
+            e,
+            module,
+            settings: Settings::default(),
+            inputs: 0,
+        }
+    }
+
+    /// Every source of the session: each input, and every file loaded or imported.
+    pub fn sources(&self) -> &SourceMap {
+        &self.e.sources
+    }
+
+    /// The scene declared so far (by loaded files and inputs).
+    pub fn scene(&self) -> &Scene {
+        &self.e.mission.scene
+    }
+
+    /// The motion settings in effect for the next input.
+    pub fn limits(&self) -> Limits {
+        self.settings.limits
+    }
+
+    /// The `tool` setting in effect for the next input.
+    pub fn tool(&self) -> Isometry3<f64> {
+        self.settings.tool
+    }
+
+    /// Every name bound at the top level, sorted.
+    pub fn names(&self) -> Vec<String> {
+        let mut names: Vec<String> = self.top().keys().cloned().collect();
+        names.sort();
+        names
+    }
+
+    /// The names bound with [`Session::bind`], with their values, in the order taught.
+    pub fn taught(&self) -> Vec<(String, Value)> {
+        let mut found: Vec<(&Rc<BindingInfo>, Value)> = (self.top().values())
+            .filter(|b| b.info.what == TAUGHT)
+            .filter_map(|b| match &b.item {
+                Item::Value(v) => Some((&b.info, v.clone())),
+                Item::Proc(_) => None,
+            })
+            .collect();
+        found.sort_by_key(|(info, _)| (info.span.file, info.span.start));
+        (found.into_iter())
+            .map(|(info, v)| (info.name.clone(), v))
+            .collect()
+    }
+
+    /// The value a top-level name is bound to (none for a procedure or an unbound name).
+    pub fn value(&self, name: &str) -> Option<Value> {
+        match &self.top().get(name)?.item {
+            Item::Value(v) => Some(v.clone()),
+            Item::Proc(_) => None,
+        }
+    }
+
+    fn top(&self) -> &Frame {
+        &self.e.modules[self.module.0 as usize]
+    }
+
+    /// Registers a command typed at the prompt (one the language does not parse, such as
+    /// `jog x +5`) as a source, so that what it makes can point at it: the span of the whole
+    /// text.
+    pub fn command(&mut self, text: &str) -> Span {
+        let file = self.next_source(text);
+        Span::new(file, 0, text.len())
+    }
+
+    fn next_source(&mut self, text: &str) -> FileId {
+        self.inputs += 1;
+        self.e
+            .add_file(PathBuf::from(format!("<repl {}>", self.inputs)), text)
+    }
+
+    /// Elaborates one input: statements of the language, as a script's top level holds them.
+    pub fn enter(&mut self, text: &str) -> Entered {
+        let file = self.next_source(text);
+        let parsed = syntax::parse_file(file, text);
+        let mut diagnostics = Diagnostics::new();
+        diagnostics.extend_from(parsed.errors);
+        if diagnostics.has_errors() {
+            return Entered {
+                file,
+                mission: self.empty_mission(),
+                diagnostics,
+            };
+        }
+        let before = self.snapshot();
+        let mut ctx = self.ctx();
+        self.e.statements(&parsed.file.statements, &mut ctx);
+        self.settings = ctx.settings;
+        self.check_new_procs(before.procs);
+        let found = self.finish_input();
+        diagnostics.extend(found);
+        let instructions = std::mem::take(&mut self.e.mission.instructions);
+        if diagnostics.has_errors() {
+            self.restore(before);
+            return Entered {
+                file,
+                mission: self.empty_mission(),
+                diagnostics,
+            };
+        }
+        Entered {
+            file,
+            mission: Mission {
+                instructions,
+                scene: self.e.mission.scene.clone(),
+            },
+            diagnostics,
+        }
+    }
+
+    /// Brings in the names, procedures and scene of the script at `path` (relative to the
+    /// working directory), as `load FILE.arm` does: its motions, waits, settings and other
+    /// statements that run are left out. `span` is where the path was typed (see
+    /// [`Session::command`]). A file with an error brings in nothing.
+    pub fn load(&mut self, path: &str, span: Span) -> Diagnostics {
+        let before = self.snapshot();
+        let mut ctx = self.ctx();
+        self.e.import_as(path, span, &mut ctx, Mode::Load);
+        self.check_new_procs(before.procs);
+        let found = self.finish_input();
+        self.e.mission.instructions.clear();
+        if found.has_errors() {
+            self.restore(before);
+        }
+        found
+    }
+
+    /// Binds `name` to `value` from outside the language (a taught pose), at `span` (see
+    /// [`Session::command`]). A name taught before is taught again; a name bound otherwise, a
+    /// keyword or a word that is not a name is refused, in words.
+    pub fn bind(&mut self, name: &str, value: Value, span: Span) -> Result<(), String> {
+        if !syntax::is_identifier(name) {
+            return Err(format!(
+                "`{name}` is not a name: use letters, digits and `_`, starting with a letter"
+            ));
+        }
+        if let Some(existing) = self.top().get(name) {
+            if existing.info.what != TAUGHT {
+                return Err(format!(
+                    "`{name}` is already bound (a {}); choose another name",
+                    existing.info.what
+                ));
+            }
+        }
+        let info = Rc::new(BindingInfo {
+            name: name.to_string(),
+            span,
+            used: std::cell::Cell::new(true),
+            warn_unused: false,
+            what: TAUGHT,
+        });
+        let binding = Binding {
+            info,
+            item: Item::Value(value),
+        };
+        self.e.modules[self.module.0 as usize].insert(name.to_string(), binding);
+        self.e.poisoned[self.module.0 as usize].remove(name);
+        Ok(())
+    }
+
+    fn ctx(&self) -> Ctx {
+        Ctx {
+            env: Env::top(self.module),
+            settings: self.settings,
+            calls: Vec::new(),
+            active: Vec::new(),
+            mode: Mode::Run,
+            dry: false,
+        }
+    }
+
+    fn empty_mission(&self) -> Mission {
+        Mission {
+            instructions: Vec::new(),
+            scene: self.e.mission.scene.clone(),
+        }
+    }
+
+    /// Checks, without values, the procedures this input defined and did not call.
+    fn check_new_procs(&mut self, from: usize) {
+        self.e.check_uncalled_from(from);
+    }
+
+    /// The input's diagnostics, and the per-input limits reset for the next one.
+    fn finish_input(&mut self) -> Diagnostics {
+        self.e.too_large = false;
+        self.e.work = 0;
+        self.e.fly_pending = None;
+        std::mem::take(&mut self.e.diagnostics)
+    }
+
+    fn snapshot(&self) -> Snapshot {
+        Snapshot {
+            names: self.top().clone(),
+            poisoned: self.e.poisoned[self.module.0 as usize].clone(),
+            scene: self.e.mission.scene.clone(),
+            procs: self.e.procs.len(),
+            settings: self.settings,
+        }
+    }
+
+    fn restore(&mut self, s: Snapshot) {
+        self.e.modules[self.module.0 as usize] = s.names;
+        self.e.poisoned[self.module.0 as usize] = s.poisoned;
+        self.e.mission.scene = s.scene;
+        self.e.procs.truncate(s.procs);
+        self.settings = s.settings;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::diagnostic::Code;
+    use crate::lang::MemoryLoader;
+    use crate::lang::mission::InstructionKind;
+
+    fn codes(d: &Diagnostics) -> Vec<Code> {
+        d.iter().map(|d| d.code).collect()
+    }
+
+    #[test]
+    fn a_later_input_sees_the_names_settings_and_procedures_of_earlier_ones() {
+        let robot = Robot::zju1();
+        let loader = MemoryLoader::new();
+        let mut s = Session::new(&robot, &loader);
+        for text in [
+            "let A = p(250, 0, 200, 180, 0, 0)",
+            "speed joint 50%",
+            "proc down(P) {\n  moveL P\n}",
+        ] {
+            let e = s.enter(text);
+            assert!(e.diagnostics.iter().next().is_none(), "{text}: {e:?}");
+            assert!(e.mission.instructions.is_empty());
+        }
+        let e = s.enter("moveJ A\ndown(A)");
+        assert_eq!(codes(&e.diagnostics), vec![]);
+        assert_eq!(e.mission.instructions.len(), 2);
+        let InstructionKind::Move(m) = &e.mission.instructions[0].kind else {
+            panic!("not a motion: {:?}", e.mission.instructions[0]);
+        };
+        assert!((m.limits.joint_speed - 0.5).abs() < 1e-12);
+        assert_eq!(s.names(), vec!["A".to_string(), "down".to_string()]);
+        // Each input is its own source, and spans point into it.
+        let span = e.mission.instructions[1].calls[0];
+        assert_eq!(s.sources().location(span).to_string(), "<repl 4>:2:1");
+    }
+
+    #[test]
+    fn an_input_with_an_error_changes_nothing() {
+        let robot = Robot::zju1();
+        let loader = MemoryLoader::new();
+        let mut s = Session::new(&robot, &loader);
+        let e = s.enter("let A = j(0, 0, 0, 0, 0, 0)\nspeed joint 10%\nmoveJ B");
+        assert_eq!(codes(&e.diagnostics), vec![Code::Name]);
+        assert!(e.mission.instructions.is_empty());
+        assert!(s.names().is_empty());
+        assert!((s.limits().joint_speed - 1.0).abs() < 1e-12);
+        // Not poisoned either: the name can be bound now, and used.
+        let e = s.enter("let A = j(0, 0, 0, 0, 0, 0)");
+        assert_eq!(codes(&e.diagnostics), vec![]);
+        let e = s.enter("moveJ A");
+        assert_eq!(codes(&e.diagnostics), vec![]);
+        // A `let` that fails to evaluate does not poison its name for later inputs.
+        let e = s.enter("let C = 1mm + 1s");
+        assert_eq!(codes(&e.diagnostics), vec![Code::Unit]);
+        let e = s.enter("moveJ C");
+        assert_eq!(codes(&e.diagnostics), vec![Code::Name]);
+    }
+
+    #[test]
+    fn top_level_names_are_never_called_unused_but_body_names_are() {
+        let robot = Robot::zju1();
+        let loader = MemoryLoader::new();
+        let mut s = Session::new(&robot, &loader);
+        let e = s.enter("let A = 5mm\nmoveJ j(0, 0, 0, 0, 0, 0)");
+        assert_eq!(codes(&e.diagnostics), vec![]);
+        let e = s.enter("repeat 1 {\n  let unused = 1\n  wait 1ms\n}");
+        assert_eq!(codes(&e.diagnostics), vec![Code::Unused]);
+    }
+
+    #[test]
+    fn a_name_bound_from_outside_is_usable_and_can_be_taught_again() {
+        let robot = Robot::zju1();
+        let loader = MemoryLoader::new();
+        let mut s = Session::new(&robot, &loader);
+        let at = s.command("teach A");
+        let q = crate::robot::Joints::from([0.1, 0.0, 0.0, 0.0, 0.0, 0.0]);
+        assert_eq!(s.bind("A", Value::Joints(q), at), Ok(()));
+        assert_eq!(s.bind("A", Value::Joints(q * 2.0), at), Ok(()));
+        assert_eq!(s.taught(), vec![("A".to_string(), Value::Joints(q * 2.0))]);
+        let e = s.enter("moveJ A");
+        assert_eq!(codes(&e.diagnostics), vec![]);
+        let e = s.enter("let B = 1mm");
+        assert_eq!(codes(&e.diagnostics), vec![]);
+        let refused = s.bind("B", Value::Joints(q), at);
+        assert!(refused.is_err_and(|why| why.contains("already bound (a let)")));
+        assert!(s.bind("moveJ", Value::Joints(q), at).is_err());
+        assert!(s.bind("2x", Value::Joints(q), at).is_err());
+        // A `let` cannot take a taught name either.
+        let e = s.enter("let A = 1mm");
+        assert_eq!(codes(&e.diagnostics), vec![Code::Rebind]);
+    }
+
+    #[test]
+    fn loading_a_script_takes_its_names_procedures_and_scene_but_runs_nothing() {
+        let robot = Robot::zju1();
+        let script = "table z 0mm\nblock c at p(250, 0, 0, 0, 0, 0) size (30, 30, 30)\n\
+                      let A = p(250, 0, 100, 180, 0, 0)\nproc go() {\n  moveJ A\n}\n\
+                      speed joint 10%\nmoveJ A\ngo()\nexpect c at p(250, 0, 0, 0, 0, 0)\n";
+        let loader = MemoryLoader::new().with("task.arm", script);
+        let mut s = Session::new(&robot, &loader);
+        let at = s.command("load task.arm");
+        let found = s.load("task.arm", at);
+        assert_eq!(codes(&found), vec![]);
+        assert_eq!(s.names(), vec!["A", "c", "go"]);
+        assert_eq!(s.scene().blocks.len(), 1);
+        assert!(s.scene().table.is_some());
+        assert!((s.limits().joint_speed - 1.0).abs() < 1e-12);
+        let e = s.enter("go()");
+        assert_eq!(e.mission.instructions.len(), 1);
+        assert_eq!(e.mission.scene.blocks.len(), 1);
+        // A file that cannot be read is an error at the path typed, and brings in nothing.
+        let at = s.command("load missing.arm");
+        let found = s.load("missing.arm", at);
+        assert_eq!(codes(&found), vec![Code::Import]);
+        assert_eq!(s.names(), vec!["A", "c", "go"]);
+    }
+
+    #[test]
+    fn a_procedure_typed_with_an_error_in_its_body_is_refused_when_typed() {
+        let robot = Robot::zju1();
+        let loader = MemoryLoader::new();
+        let mut s = Session::new(&robot, &loader);
+        let e = s.enter("proc bad() {\n  moveJ nowhere\n}");
+        assert_eq!(codes(&e.diagnostics), vec![Code::Name]);
+        assert!(s.names().is_empty());
+        let e = s.enter("bad()");
+        assert_eq!(codes(&e.diagnostics), vec![Code::Name]);
+    }
+}
