@@ -2,7 +2,7 @@
 //!
 //! The pipeline (see `ARCHITECTURE.md`): source, syntax, AST, elaboration, mission, static
 //! check, trajectory plan, execution on the arm or the simulator. Under it all lie
-//! [`geometry`] and [`robot`] (the arm's model and kinematics); [`cli`] sits on top.
+//! [`geometry`] and [`robot`] (the arm's model and kinematics); [`cli`] and [`repl`] sit on top.
 
 pub mod check;
 pub mod cli;
@@ -15,6 +15,7 @@ pub mod lang;
 pub mod link;
 pub mod pipeline;
 pub mod plan;
+pub mod repl;
 pub mod robot;
 pub mod sim;
 pub mod state;

@@ -7,7 +7,8 @@ mod kinematics;
 mod output;
 mod plan;
 mod plot;
-mod progress;
+pub(crate) mod progress;
+mod repl;
 mod run;
 mod samples;
 mod sim;
@@ -43,6 +44,9 @@ enum Command {
     Run(run::RunArgs),
     /// The simulated ZJU-I, served on a pseudo-terminal for `arm run --port`.
     Sim(sim::SimArgs),
+    /// An interactive session on the arm (or the built-in simulator): jog, read where it is,
+    /// teach and save points, try statements and run scripts from where it is.
+    Repl(repl::ReplArgs),
 }
 
 /// How a command ended, when it did not succeed.
@@ -59,7 +63,7 @@ pub(crate) enum Failure {
 }
 
 /// Reads scripts from the file system: the one place the language touches files.
-struct FsLoader;
+pub(crate) struct FsLoader;
 
 impl crate::lang::Loader for FsLoader {
     fn load(&self, path: &std::path::Path) -> std::io::Result<String> {
@@ -88,6 +92,7 @@ pub fn run() -> ExitCode {
         Command::Plan(args) => plan::run(args),
         Command::Run(args) => run::run(args),
         Command::Sim(args) => sim::run(args),
+        Command::Repl(args) => repl::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -109,7 +114,7 @@ fn unreadable(path: &std::path::Path, e: &std::io::Error) -> Failure {
 }
 
 /// An I/O error in words, without the OS error number.
-fn io_reason(e: &std::io::Error) -> String {
+pub(crate) fn io_reason(e: &std::io::Error) -> String {
     match e.kind() {
         std::io::ErrorKind::NotFound => "no such file".to_string(),
         std::io::ErrorKind::PermissionDenied => "permission denied".to_string(),

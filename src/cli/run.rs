@@ -81,7 +81,7 @@ pub(crate) struct RunArgs {
 const PERIODS: (Duration, Duration) = (Duration::from_millis(1), Duration::from_millis(100));
 
 /// Parses `--period`: a duration such as `20ms` or `0.02s`, 1 ms to 100 ms.
-fn period(text: &str) -> Result<Duration, String> {
+pub(super) fn period(text: &str) -> Result<Duration, String> {
     let value = match crate::lang::evaluate(text, &Robot::zju1()) {
         Ok(Value::Quantity(v, dim)) if dim == Dim::TIME => v,
         _ => return Err("a duration such as `20ms` or `0.02s`".to_string()),
@@ -99,7 +99,7 @@ fn period(text: &str) -> Result<Duration, String> {
     }
 }
 
-fn positive(text: &str) -> Result<f64, String> {
+pub(super) fn positive(text: &str) -> Result<f64, String> {
     match super::finite_number(text)? {
         v if v > 0.0 => Ok(v),
         _ => Err("must be above 0".to_string()),

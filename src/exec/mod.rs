@@ -13,6 +13,7 @@
 //! 4. on a simulator, the blocks where the run left them, and every `expect` evaluated on them.
 
 pub mod connect;
+pub mod connection;
 pub mod drive;
 pub mod machine;
 pub mod run;

@@ -5,23 +5,20 @@
 use std::sync::atomic::AtomicBool;
 use std::time::Duration;
 
-use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
-
 use super::Failure;
-use super::connect::{Connect, DeviceInfo};
-use super::drive::drive;
-use super::stream::{MAX_SETPOINTS, Setpoints, Streamed, Streamer};
+use super::connect::DeviceInfo;
+use super::connection::{Connection, place_blocks};
+use super::stream::{Setpoints, Streamed};
 use crate::clock::Clock;
 use crate::lang::mission::Mission;
 use crate::lang::value::Value;
-use crate::link::Link;
 use crate::link::port::Port;
 use crate::pipeline::{self, Outcome};
-use crate::protocol::{Block, Message, Welcome, text};
+use crate::protocol::Block;
 use crate::robot::{Joints, Robot};
 use crate::state::ArmState;
+use crate::world::World;
 use crate::world::expect::{Verdict, evaluate};
-use crate::world::{BlockState, Held, World};
 
 /// How to run.
 #[derive(Clone, Debug, PartialEq)]
@@ -121,19 +118,13 @@ pub fn run(
     options: &Options,
     on_progress: &mut dyn FnMut(Progress<'_>),
 ) -> Run {
-    let mut link = Link::new();
-    let device = match drive(
-        &mut Connect::new(&mut link),
-        port,
-        clock,
-        interrupt,
-        &mut |_| {},
-    ) {
-        Ok(info) => info,
+    let mut connection = match Connection::open(port, clock, interrupt) {
+        Ok(connection) => connection,
         Err(failure) => return Run::NoSession(failure),
     };
+    let device = connection.device().clone();
     on_progress(Progress::Connected(&device));
-    let state = match state_of(mission, robot, &device) {
+    let state = match connection.state(&mission.scene, robot) {
         Ok(state) => state,
         Err(reason) => {
             return Run::Refused {
@@ -166,37 +157,30 @@ pub fn run(
             outcome: Some(Box::new(outcome)),
         };
     };
-    if let Some(reason) = unplayable(trajectory.duration(), options.period, &device.welcome) {
+    if let Some(reason) = connection.unplayable(trajectory, options.period) {
         return Run::Refused {
             reason,
             outcome: Some(Box::new(outcome)),
         };
     }
     let setpoints = Setpoints::new(trajectory, options.period);
-    let mut streamer = Streamer::new(
-        &mut link,
+    let streamed = connection.stream(
         &setpoints,
-        &device.welcome,
         options.max_following_error,
-    );
-    let streamed = drive(
-        &mut streamer,
         port,
         clock,
         interrupt,
-        &mut |s: &Streamer<'_>| {
+        &mut |streamed| {
             on_progress(Progress::Streaming {
                 setpoints: &setpoints,
-                streamed: s.progress(),
+                streamed,
             });
         },
     );
     let (blocks, expects, world_problem) =
-        world_after(mission, robot, &mut link, port, clock, &device, &streamed);
+        world_after(mission, robot, &mut connection, port, clock, &streamed);
     // Drives off: the session ends cleanly, and the watchdog has nothing left to guard.
-    let mut bye = Vec::new();
-    link.send(&Message::Enable { on: false }, &mut bye);
-    let _ = port.write_all(&bye);
+    let _ = connection.rest(port);
     Run::Ran(Box::new(Ran {
         device,
         replanned,
@@ -209,51 +193,21 @@ pub fn run(
     }))
 }
 
-/// Why a plan of `duration` cannot be streamed every `period` to the device that sent
-/// `welcome`, if it cannot: a period the device does not play, or more setpoints than a run
-/// streams.
-fn unplayable(duration: f64, period: Duration, welcome: &Welcome) -> Option<String> {
-    let us = period.as_micros();
-    let (low, high) = (welcome.min_period_us, welcome.max_period_us);
-    if us < u128::from(low) || us > u128::from(high) {
-        return Some(format!(
-            "the device plays periods of {} to {} ms, not {} ms: choose --period within them",
-            f64::from(low) / 1e3,
-            f64::from(high) / 1e3,
-            period.as_secs_f64() * 1e3
-        ));
-    }
-    let count = duration / period.as_secs_f64() + 2.0;
-    (count > MAX_SETPOINTS as f64).then(|| {
-        format!(
-            "the plan takes {:.0} setpoints at this period, more than the {MAX_SETPOINTS} a run \
-             streams: choose a longer --period, or split the script",
-            count.floor()
-        )
-    })
-}
-
 /// After a stream, on a simulator whose link still works: where the blocks are, and (after a
 /// stream that ran to its end) every `expect` on that world, or why the world is not known.
 fn world_after(
     mission: &Mission,
     robot: &Robot,
-    link: &mut Link,
+    connection: &mut Connection,
     port: &mut dyn Port,
     clock: &Clock,
-    device: &DeviceInfo,
     streamed: &Streamed,
 ) -> (Option<Vec<Block>>, Vec<Verdict>, Option<WorldProblem>) {
     let link_ok = streamed.failure.as_ref().is_none_or(|(f, _)| !f.is_link());
-    if !device.welcome.simulated || !link_ok {
+    if !connection.device().welcome.simulated || !link_ok {
         return (None, Vec::new(), None);
     }
-    let feedback = streamed.last_feedback.unwrap_or(device.feedback);
-    let quiet = AtomicBool::new(false);
-    let mut query = Connect::world(link, device.welcome, feedback);
-    let blocks = drive(&mut query, port, clock, &quiet, &mut |_| {})
-        .ok()
-        .and_then(|info| info.blocks);
+    let blocks = connection.read_world(port, clock).map(<[Block]>::to_vec);
     if streamed.failure.is_some() {
         return (blocks, Vec::new(), None);
     }
@@ -261,7 +215,7 @@ fn world_after(
         return (None, Vec::new(), Some(WorldProblem::Unread));
     };
     let mut world = World::new(&mission.scene);
-    let end = Joints::from(feedback.joints);
+    let end = Joints::from(connection.device().feedback.joints);
     match place_blocks(&mut world, found, &robot.flange(&end)) {
         Ok(()) => {
             let expects = (mission.scene.expects.iter())
@@ -271,84 +225,6 @@ fn world_after(
         }
         Err(why) => (blocks, Vec::new(), Some(WorldProblem::Mismatch(why))),
     }
-}
-
-/// The arm's state as the device reports it, in the world of the mission's scene.
-fn state_of(mission: &Mission, robot: &Robot, device: &DeviceInfo) -> Result<ArmState, String> {
-    let joints = Joints::from(device.feedback.joints);
-    if let Some((j, value, limit)) = robot.first_limit_violation(&joints) {
-        return Err(format!(
-            "the arm reports joint {} at {:.2} deg, beyond its limit of {:.2} deg",
-            j + 1,
-            value.to_degrees(),
-            limit.to_degrees()
-        ));
-    }
-    let mut state = ArmState::new(&mission.scene, joints);
-    state.suction = device.feedback.suction;
-    if let Some(blocks) = &device.blocks {
-        place_blocks(&mut state.world, blocks, &robot.flange(&joints))?;
-    }
-    Ok(state)
-}
-
-/// Puts the blocks where a simulator reports them; the one it says is held is held by the
-/// cup at `flange`. A script that declares no blocks takes the simulator's as they are; one
-/// that declares blocks must declare the same ones.
-fn place_blocks(
-    world: &mut World,
-    blocks: &[Block],
-    flange: &Isometry3<f64>,
-) -> Result<(), String> {
-    if world.blocks.is_empty() {
-        world.blocks = (blocks.iter())
-            .map(|b| BlockState {
-                name: b.name.to_string(),
-                pose: Isometry3::identity(),
-                size: Vector3::from(b.size),
-            })
-            .collect();
-    }
-    if blocks.len() != world.blocks.len() {
-        return Err(format!(
-            "the simulator has {} blocks and the script's scene {}: start it with the \
-             script's scene (`arm sim --pty --scene FILE.arm`)",
-            blocks.len(),
-            world.blocks.len()
-        ));
-    }
-    world.held = None;
-    let mut seen = vec![false; world.blocks.len()];
-    for b in blocks {
-        let i = usize::from(b.index);
-        let (Some(mine), Some(seen)) = (world.blocks.get_mut(i), seen.get_mut(i)) else {
-            return Err(format!("the simulator reports a block numbered {i}"));
-        };
-        if std::mem::replace(seen, true) {
-            return Err(format!("the simulator reports block {i} twice"));
-        }
-        if text(&mine.name) != b.name {
-            return Err(format!(
-                "block {} is `{}` on the simulator and `{}` in the script's scene: start it \
-                 with the script's scene",
-                i + 1,
-                b.name,
-                mine.name
-            ));
-        }
-        let [x, y, z] = b.position;
-        mine.pose = Isometry3::from_parts(
-            Translation3::new(x, y, z),
-            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), b.yaw),
-        );
-        if b.held {
-            world.held = Some(Held {
-                block: i,
-                grip: flange.inverse() * mine.pose,
-            });
-        }
-    }
-    Ok(())
 }
 
 /// How the arm's state differs from the one a script assumes, in words (none if it does not).

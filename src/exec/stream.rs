@@ -135,6 +135,24 @@ pub struct Streamed {
     pub halt_confirmed: Option<bool>,
 }
 
+impl Streamed {
+    /// A stream that never started, for `failure`.
+    pub fn failed(failure: Failure) -> Streamed {
+        Streamed {
+            failure: Some((failure, None)),
+            applied: Vec::new(),
+            sent: 0,
+            max_following_error: 0.0,
+            min_queue: None,
+            send_lateness: Vec::new(),
+            last_feedback: None,
+            duration: Duration::ZERO,
+            found_at: None,
+            halt_confirmed: None,
+        }
+    }
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Phase {
     /// Nothing sent yet.

@@ -25,6 +25,11 @@ const BUILTINS: &[(&str, &str)] = &[
     ("top", "top(block)"),
 ];
 
+/// The names of the built-in functions.
+pub(crate) fn names() -> impl Iterator<Item = &'static str> {
+    BUILTINS.iter().map(|(n, _)| *n)
+}
+
 /// Whether `name` is a built-in function.
 pub(super) fn is_builtin(name: &str) -> bool {
     BUILTINS.iter().any(|(n, _)| *n == name)

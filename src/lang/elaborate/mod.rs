@@ -31,6 +31,11 @@ use super::syntax;
 use crate::diagnostic::{Code, Diagnostic, Diagnostics};
 use crate::robot::Robot;
 
+/// The names of the built-in functions (`p`, `j`, `top`, ...).
+pub fn builtin_names() -> impl Iterator<Item = &'static str> {
+    builtins::names()
+}
+
 /// Largest mission elaboration will expand (instructions), against runaway loops.
 pub const MAX_INSTRUCTIONS: usize = 1_000_000;
 

@@ -1,0 +1,421 @@
+//! What a line typed at the prompt is: one of the REPL's own commands (`jog x +5`, `where`,
+//! `teach A`, ...) or statements of the language. Pure: text in, a command or a usage error
+//! out.
+
+use crate::lang::units::Dim;
+use crate::lang::value::Value;
+use crate::robot::{DOF, Robot};
+
+/// An axis a jog moves along or about.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Axis {
+    /// One joint, from 0.
+    Joint(usize),
+    /// Along a base-frame axis (0 x, 1 y, 2 z), or the tool's own with `tool`.
+    Along {
+        /// 0, 1, 2 for x, y, z.
+        axis: usize,
+        /// The tool frame's axis rather than the base frame's.
+        tool: bool,
+    },
+    /// About an axis through the tool point: the base frame's, or the tool's own with `tool`.
+    About {
+        /// 0, 1, 2 for x, y, z.
+        axis: usize,
+        /// The tool frame's axis rather than the base frame's.
+        tool: bool,
+    },
+}
+
+impl Axis {
+    /// Whether the step is an angle (joints and rotations) rather than a length.
+    pub fn angular(self) -> bool {
+        !matches!(self, Axis::Along { .. })
+    }
+}
+
+/// How far a jog goes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Amount {
+    /// The default step, forward (`+`, or nothing) or back (`-`).
+    Step {
+        /// `-`.
+        back: bool,
+    },
+    /// A given distance (mm) or angle (rad), signed.
+    Exactly(f64),
+}
+
+/// One jog: along or about what, and how far.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Jog {
+    /// Along or about what.
+    pub axis: Axis,
+    /// How far.
+    pub amount: Amount,
+}
+
+/// A command of the REPL.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Command {
+    /// `jog AXIS [AMOUNT]`.
+    Jog(Jog),
+    /// `jog speed 20%`: the fraction of the limits jogs move at.
+    JogSpeed(f64),
+    /// `step 1mm` or `step 2deg`: the default step for lengths (mm) or angles (rad).
+    Step {
+        /// The step, mm or rad.
+        value: f64,
+        /// Whether it is an angle.
+        angular: bool,
+    },
+    /// `where`.
+    Where,
+    /// `teach NAME`.
+    Teach(String),
+    /// `points`.
+    Points,
+    /// `save FILE.arm`.
+    Save(String),
+    /// `load FILE.arm`.
+    Load(String),
+    /// `run FILE.arm`.
+    Run(String),
+    /// `stop`.
+    Stop,
+    /// `help [TOPIC]`.
+    Help(Option<String>),
+    /// `quit` or `exit`.
+    Quit,
+}
+
+/// The REPL's command words (what completion offers first).
+pub const COMMANDS: &[&str] = &[
+    "jog", "step", "where", "teach", "points", "save", "load", "run", "stop", "help", "quit",
+    "exit",
+];
+
+/// What follows `jog`, for completion and help.
+pub const JOG_AXES: &[&str] = &[
+    "j1", "j2", "j3", "j4", "j5", "j6", "x", "y", "z", "rx", "ry", "rz", "tool", "speed",
+];
+
+/// The line as a REPL command; `None` when it is statements of the language (anything whose
+/// first word is not a command word); an error in words for a command used wrongly.
+pub fn parse(line: &str, robot: &Robot) -> Option<Result<Command, String>> {
+    let words: Vec<&str> = line.split_whitespace().collect();
+    let (&first, rest) = words.split_first()?;
+    let command = match first {
+        "jog" => jog(rest, robot),
+        "step" => step(rest, robot),
+        "where" => none(rest, Command::Where, "where"),
+        "points" => none(rest, Command::Points, "points"),
+        "stop" => none(rest, Command::Stop, "stop"),
+        "quit" | "exit" => none(rest, Command::Quit, first),
+        "teach" => one(rest, "teach NAME").map(|n| Command::Teach(n.to_string())),
+        "save" => one(rest, "save FILE.arm").map(|f| Command::Save(f.to_string())),
+        "load" => one(rest, "load FILE.arm").map(|f| Command::Load(f.to_string())),
+        "run" => one(rest, "run FILE.arm").map(|f| Command::Run(f.to_string())),
+        "help" => match rest {
+            [] => Ok(Command::Help(None)),
+            [topic] => Ok(Command::Help(Some((*topic).to_string()))),
+            _ => Err("write `help` or `help TOPIC` (one word)".to_string()),
+        },
+        _ => return None,
+    };
+    Some(command)
+}
+
+fn none(rest: &[&str], command: Command, word: &str) -> Result<Command, String> {
+    if rest.is_empty() {
+        Ok(command)
+    } else {
+        Err(format!("`{word}` takes nothing after it"))
+    }
+}
+
+fn one<'a>(rest: &[&'a str], usage: &str) -> Result<&'a str, String> {
+    match rest {
+        [one] => Ok(one),
+        _ => Err(format!("write `{usage}`")),
+    }
+}
+
+const JOG_USAGE: &str = "write `jog AXIS [AMOUNT]`: AXIS is j1..j6, x, y, z, rx, ry, rz, or \
+                         `tool` and one of x, y, z, rx, ry, rz; AMOUNT is e.g. +5 (deg for \
+                         joints and rotations, mm for x, y, z), -2mm, or + or - for the step";
+
+fn jog(rest: &[&str], robot: &Robot) -> Result<Command, String> {
+    let (tool, rest) = match rest {
+        ["tool", rest @ ..] => (true, rest),
+        _ => (false, rest),
+    };
+    let (name, amount) = match rest {
+        [name] => (*name, None),
+        [name, amount] => (*name, Some(*amount)),
+        _ => return Err(JOG_USAGE.to_string()),
+    };
+    if name == "speed" && !tool {
+        return match amount.map(|a| crate::lang::evaluate(a, robot)) {
+            Some(Ok(Value::Ratio(r))) if r > 0.0 && r <= 1.0 => Ok(Command::JogSpeed(r)),
+            Some(Ok(Value::Ratio(_))) => Err("the jog speed is above 0% and at most 100%".into()),
+            _ => Err("write `jog speed 20%`: a share of the arm's limits".to_string()),
+        };
+    }
+    let axis = match (name, tool) {
+        (j, false) if j.len() == 2 && j.starts_with('j') => {
+            let n = j[1..]
+                .parse::<usize>()
+                .ok()
+                .filter(|n| (1..=DOF).contains(n));
+            Axis::Joint(n.ok_or_else(|| format!("the joints are j1 to j{DOF}"))? - 1)
+        }
+        ("x" | "y" | "z", _) => Axis::Along {
+            axis: xyz(name),
+            tool,
+        },
+        ("rx" | "ry" | "rz", _) => Axis::About {
+            axis: xyz(&name[1..]),
+            tool,
+        },
+        _ => return Err(JOG_USAGE.to_string()),
+    };
+    let amount = match amount {
+        None | Some("+") => Amount::Step { back: false },
+        Some("-") => Amount::Step { back: true },
+        Some(text) => Amount::Exactly(quantity(text, axis.angular(), robot)?),
+    };
+    Ok(Command::Jog(Jog { axis, amount }))
+}
+
+fn xyz(name: &str) -> usize {
+    match name {
+        "x" => 0,
+        "y" => 1,
+        _ => 2,
+    }
+}
+
+/// A jog amount: a plain number in the default unit (deg or mm), or a quantity with its unit.
+fn quantity(text: &str, angular: bool, robot: &Robot) -> Result<f64, String> {
+    let (unit, dim) = if angular {
+        ("deg", Dim::ANGLE)
+    } else {
+        ("mm", Dim::LENGTH)
+    };
+    // The language has no unary plus; `+5` is how a jog forward is written.
+    let written = text.strip_prefix('+').unwrap_or(text);
+    let value = match crate::lang::evaluate(written, robot) {
+        Ok(Value::Number(v)) if angular => Ok(v.to_radians()),
+        Ok(Value::Number(v)) => Ok(v),
+        Ok(Value::Quantity(v, d)) if d == dim => Ok(v),
+        Ok(other) => Err(format!(
+            "`{text}` is {}, not {}",
+            other.kind(),
+            dim.article_name()
+        )),
+        Err(why) => Err(format!("`{text}`: {why}")),
+    }?;
+    if value.is_finite() {
+        Ok(value)
+    } else {
+        Err(format!(
+            "`{text}` is not a finite amount (write e.g. +5 or -2{unit})"
+        ))
+    }
+}
+
+fn step(rest: &[&str], robot: &Robot) -> Result<Command, String> {
+    let usage = "write `step 1mm` (the step of x, y, z) or `step 2deg` (of joints and rotations)";
+    let [text] = rest else {
+        return Err(usage.to_string());
+    };
+    match crate::lang::evaluate(text, robot) {
+        Ok(Value::Quantity(v, d)) if (d == Dim::LENGTH || d == Dim::ANGLE) && v > 0.0 => {
+            Ok(Command::Step {
+                value: v,
+                angular: d == Dim::ANGLE,
+            })
+        }
+        Ok(Value::Quantity(v, d)) if d == Dim::LENGTH || d == Dim::ANGLE => Err(format!(
+            "a step is above zero, not {}",
+            Value::Quantity(v, d)
+        )),
+        _ => Err(usage.to_string()),
+    }
+}
+
+/// Whether the braces of `text` are all closed (outside strings and comments): a line with an
+/// open `{` goes on on the next line.
+pub fn complete(text: &str) -> bool {
+    let mut depth: i64 = 0;
+    for line in text.lines() {
+        let mut in_string = false;
+        let mut escaped = false;
+        for c in line.chars() {
+            match (in_string, c) {
+                (true, '\\') if !escaped => {
+                    escaped = true;
+                    continue;
+                }
+                (true, '"') if !escaped => in_string = false,
+                (false, '"') => in_string = true,
+                (false, '#') => break,
+                (false, '{') => depth += 1,
+                (false, '}') => depth -= 1,
+                _ => {}
+            }
+            escaped = false;
+        }
+    }
+    depth <= 0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn p(line: &str) -> Option<Result<Command, String>> {
+        parse(line, &Robot::zju1())
+    }
+
+    #[test]
+    fn jogs_take_an_axis_and_an_amount_in_default_or_given_units() {
+        let jog = |axis, amount| Some(Ok(Command::Jog(Jog { axis, amount })));
+        assert_eq!(
+            p("jog j1 +5"),
+            jog(Axis::Joint(0), Amount::Exactly(5f64.to_radians()))
+        );
+        assert_eq!(
+            p("jog x -10"),
+            jog(
+                Axis::Along {
+                    axis: 0,
+                    tool: false
+                },
+                Amount::Exactly(-10.0)
+            )
+        );
+        assert_eq!(
+            p("jog tool z 5"),
+            jog(
+                Axis::Along {
+                    axis: 2,
+                    tool: true
+                },
+                Amount::Exactly(5.0)
+            )
+        );
+        assert_eq!(
+            p("jog z -1cm"),
+            jog(
+                Axis::Along {
+                    axis: 2,
+                    tool: false
+                },
+                Amount::Exactly(-10.0)
+            )
+        );
+        assert_eq!(
+            p("jog rz 0.5rad"),
+            jog(
+                Axis::About {
+                    axis: 2,
+                    tool: false
+                },
+                Amount::Exactly(0.5)
+            )
+        );
+        assert_eq!(
+            p("jog tool ry -"),
+            jog(
+                Axis::About {
+                    axis: 1,
+                    tool: true
+                },
+                Amount::Step { back: true }
+            )
+        );
+        assert_eq!(
+            p("jog y"),
+            jog(
+                Axis::Along {
+                    axis: 1,
+                    tool: false
+                },
+                Amount::Step { back: false }
+            )
+        );
+        assert_eq!(p("jog speed 20%"), Some(Ok(Command::JogSpeed(0.2))));
+    }
+
+    #[test]
+    fn wrong_jogs_say_how_to_write_them() {
+        for bad in [
+            "jog",
+            "jog j7 5",
+            "jog j0 5",
+            "jog w 5",
+            "jog x 5deg",
+            "jog j1 5mm",
+            "jog x nan",
+            "jog x 1e999",
+            "jog speed 0%",
+            "jog speed 150%",
+            "jog speed 20",
+            "jog x 1 2",
+            "jog tool j1 5",
+            "jog x \"a\"",
+        ] {
+            let found = p(bad);
+            assert!(matches!(found, Some(Err(_))), "{bad}: {found:?}");
+        }
+        let Some(Err(why)) = p("jog x 5deg") else {
+            panic!("accepted");
+        };
+        assert!(why.contains("an angle, not a length"), "{why}");
+    }
+
+    #[test]
+    fn other_commands_and_statements() {
+        assert_eq!(
+            p("step 2deg"),
+            Some(Ok(Command::Step {
+                value: 2f64.to_radians(),
+                angular: true
+            }))
+        );
+        assert_eq!(
+            p("step 1mm"),
+            Some(Ok(Command::Step {
+                value: 1.0,
+                angular: false
+            }))
+        );
+        assert!(matches!(p("step -1mm"), Some(Err(_))));
+        assert!(matches!(p("step 5"), Some(Err(_))));
+        assert_eq!(p("teach A"), Some(Ok(Command::Teach("A".into()))));
+        assert!(matches!(p("teach"), Some(Err(_))));
+        assert_eq!(p("save out.arm"), Some(Ok(Command::Save("out.arm".into()))));
+        assert_eq!(p("  where  "), Some(Ok(Command::Where)));
+        assert!(matches!(p("where now"), Some(Err(_))));
+        assert_eq!(p("help jog"), Some(Ok(Command::Help(Some("jog".into())))));
+        assert_eq!(p("exit"), Some(Ok(Command::Quit)));
+        // The language's statements, `home` among them, are not commands.
+        assert_eq!(p("moveJ p(250, 0, 200, 180, 0, 0)"), None);
+        assert_eq!(p("home"), None);
+        assert_eq!(p("   "), None);
+        assert_eq!(p("jogger(1)"), None);
+    }
+
+    #[test]
+    fn open_braces_continue_the_input() {
+        assert!(complete("moveJ A"));
+        assert!(!complete("repeat 3 {"));
+        assert!(!complete("repeat 3 {\n  proc x() {\n}"));
+        assert!(complete("repeat 3 {\n  moveJ A\n}"));
+        assert!(complete("log \"{\""));
+        assert!(complete("moveJ A # {"));
+        assert!(!complete("log \"\\\"\" {"));
+    }
+}

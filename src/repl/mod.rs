@@ -1,0 +1,682 @@
+//! The REPL: an interactive session on a connected arm, used as a teach pendant is used. Jog
+//! the arm, read where it is, name the pose, save the names as a script, try statements, run
+//! scripts, all from the arm's current state.
+//!
+//! It shares every stage with `arm run`: inputs are elaborated in a persistent
+//! [`lang::Session`](crate::lang::Session); jogs are one-instruction missions
+//! ([`jog::mission`]); both go through [`pipeline::run`] (static checks, the plan, the dense
+//! checks) from the arm's [`ArmState`], and only a plan that passes is streamed, through the
+//! same [`Connection`](crate::exec::connection::Connection) and streamer as a run. The state
+//! then comes back from the device (joints, suction, and on a simulator the blocks).
+//!
+//! [`Repl::execute`] takes one input and says how it went; the terminal (rustyline) or the
+//! piped reader that feeds it lives in `cli::repl`.
+
+pub mod arm;
+pub mod command;
+pub mod editor;
+pub mod help;
+pub mod jog;
+pub mod save;
+
+use std::io::Write as _;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+use arm::Arm;
+use command::Command;
+use jog::JogSettings;
+use save::Taught;
+
+use crate::clock::Clock;
+use crate::diagnostic::Diagnostics;
+use crate::diagnostic::render::{Style, render};
+use crate::exec::Failure;
+use crate::exec::connection::place_blocks;
+use crate::exec::stream::{Setpoints, Streamed};
+use crate::lang::mission::{Mission, Scene};
+use crate::lang::source::SourceMap;
+use crate::lang::value::Value;
+use crate::lang::{Loader, Session};
+use crate::pipeline::{self, Outcome};
+use crate::robot::{Joints, Robot};
+use crate::state::ArmState;
+use crate::world::World;
+use crate::world::expect::evaluate;
+
+/// How the REPL runs.
+#[derive(Clone, Debug)]
+pub struct Options {
+    /// The control period.
+    pub period: Duration,
+    /// The largest following error taken, rad.
+    pub max_following_error: f64,
+    /// Diagnostics in colour or plain.
+    pub style: Style,
+    /// Whether a person watches a terminal (a progress bar while the arm moves).
+    pub terminal: bool,
+}
+
+/// How one input went.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Done {
+    /// As asked.
+    Ok,
+    /// Refused or failed; what happened is printed.
+    Failed,
+    /// `quit`.
+    Quit,
+}
+
+/// A session on an arm.
+pub struct Repl<'a> {
+    robot: &'a Robot,
+    loader: &'a dyn Loader,
+    session: Session<'a>,
+    arm: Arm,
+    state: ArmState,
+    /// The scene the state's world was made for: when the session's changes, so does it.
+    scene: Scene,
+    jog: JogSettings,
+    taught: Vec<Taught>,
+    clock: Clock,
+    interrupt: Arc<AtomicBool>,
+    moving: Arc<AtomicBool>,
+    options: Options,
+}
+
+/// Plain words to stdout; a closed stdout is not an error worth stopping for.
+fn say(text: &str) {
+    let mut out = std::io::stdout().lock();
+    let _ = writeln!(out, "{}", text.trim_end());
+    let _ = out.flush();
+}
+
+impl<'a> Repl<'a> {
+    /// A REPL on `arm`, its session elaborated by `session` (with a script already loaded, if
+    /// one was). `interrupt` is set by Ctrl-C while `moving` is.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        robot: &'a Robot,
+        loader: &'a dyn Loader,
+        session: Session<'a>,
+        arm: Arm,
+        clock: Clock,
+        interrupt: Arc<AtomicBool>,
+        moving: Arc<AtomicBool>,
+        options: Options,
+    ) -> Result<Repl<'a>, String> {
+        let scene = session.scene().clone();
+        let state = match &arm.connection {
+            Some(c) => c.state(&scene, robot)?,
+            None => ArmState::new(&scene, Joints::zeros()),
+        };
+        Ok(Repl {
+            robot,
+            loader,
+            session,
+            arm,
+            state,
+            scene,
+            jog: JogSettings::default(),
+            taught: Vec::new(),
+            clock,
+            interrupt,
+            moving,
+            options,
+        })
+    }
+
+    /// What the arm is, in words.
+    pub fn arm_name(&self) -> &str {
+        &self.arm.name
+    }
+
+    /// The arm's state as the REPL knows it.
+    pub fn state(&self) -> &ArmState {
+        &self.state
+    }
+
+    /// Every name bound in the session (for completion).
+    pub fn names(&self) -> Vec<String> {
+        self.session.names()
+    }
+
+    /// Ends the session: any motion stopped, drives off.
+    pub fn close(&mut self) {
+        self.arm.close();
+    }
+
+    /// Runs one input: a command of the REPL, or statements of the language.
+    pub fn execute(&mut self, input: &str) -> Done {
+        if input.trim().is_empty() {
+            return Done::Ok;
+        }
+        let done = match command::parse(input, self.robot) {
+            Some(Err(why)) => {
+                say(&format!("error: {why}"));
+                Done::Failed
+            }
+            Some(Ok(command)) => self.command(command, input),
+            None => self.statements(input),
+        };
+        // A Ctrl-C that came after the motion it stopped must not stop the next one.
+        self.interrupt.store(false, Ordering::SeqCst);
+        done
+    }
+
+    fn command(&mut self, command: Command, input: &str) -> Done {
+        match command {
+            Command::Jog(jog) => {
+                let span = self.session.command(input);
+                self.sync_scene();
+                let mut mission = jog::mission(
+                    jog,
+                    &self.jog,
+                    &self.state,
+                    &self.session.tool(),
+                    self.robot,
+                    &self.scene,
+                    span,
+                );
+                mission.scene.expects.clear();
+                let start = self.state.clone();
+                self.perform_in_session(&mission, &start)
+            }
+            Command::JogSpeed(r) => {
+                self.jog.speed = r;
+                say(&format!("jogs move at {}% of the limits", short(r * 100.0)));
+                Done::Ok
+            }
+            Command::Step { value, angular } => {
+                if angular {
+                    self.jog.angle_step = value;
+                    say(&format!("step {}deg", short(value.to_degrees())));
+                } else {
+                    self.jog.length_step = value;
+                    say(&format!("step {}mm", short(value)));
+                }
+                Done::Ok
+            }
+            Command::Where => {
+                say(&self.where_text());
+                Done::Ok
+            }
+            Command::Teach(name) => self.teach(&name, input),
+            Command::Points => {
+                say(&self.points_text());
+                Done::Ok
+            }
+            Command::Save(path) => self.save(&path),
+            Command::Load(path) => self.load(&path, input),
+            Command::Run(path) => self.run_file(&path),
+            Command::Stop => {
+                if let Some((c, port)) = self.arm.session_parts() {
+                    if let Err(e) = c.halt(port) {
+                        say(&format!(
+                            "error: cannot send stop to {}: {e}",
+                            self.arm.name
+                        ));
+                        return Done::Failed;
+                    }
+                }
+                say("stopped: drives off");
+                Done::Ok
+            }
+            Command::Help(topic) => match help::help(topic.as_deref()) {
+                Ok(text) => {
+                    say(&text);
+                    Done::Ok
+                }
+                Err(why) => {
+                    say(&format!("error: {why}"));
+                    Done::Failed
+                }
+            },
+            Command::Quit => Done::Quit,
+        }
+    }
+
+    /// Statements of the language, elaborated in the session and run from where the arm is.
+    fn statements(&mut self, text: &str) -> Done {
+        let entered = self.session.enter(text);
+        self.show(&entered.diagnostics, self.session.sources());
+        if entered.diagnostics.has_errors() {
+            say("nothing moved");
+            return Done::Failed;
+        }
+        self.sync_scene();
+        if entered.mission.instructions.is_empty() {
+            return Done::Ok;
+        }
+        let mut mission = entered.mission;
+        // The scene's `expect`s are about a whole task, not one statement of it.
+        mission.scene.expects.clear();
+        let start = self.state.clone();
+        self.perform_in_session(&mission, &start)
+    }
+
+    fn perform_in_session(&mut self, mission: &Mission, start: &ArmState) -> Done {
+        match self.perform(mission, start, None) {
+            Some((_, None)) => Done::Ok,
+            _ => Done::Failed,
+        }
+    }
+
+    /// Checks and plans `mission` from `start` (whose blocks are the session's, by index),
+    /// streams it, and takes the arm's state back. The diagnostics are rendered with
+    /// `sources` (the session's when `None`). Gives the world after the motion as `start`'s
+    /// scene sees it, and the failure if the stream stopped early; `None` when nothing moved.
+    fn perform(
+        &mut self,
+        mission: &Mission,
+        start: &ArmState,
+        sources: Option<&SourceMap>,
+    ) -> Option<(World, Option<Failure>)> {
+        let outcome = pipeline::run(mission, self.robot, start);
+        let shown = sources.unwrap_or_else(|| self.session.sources());
+        self.show(&outcome.diagnostics, shown);
+        if !outcome.ok() {
+            say("nothing moved");
+            return None;
+        }
+        let trajectory = outcome.trajectory.as_ref()?;
+        let setpoints = {
+            let (connection, _) = match self.arm.open_parts(&self.clock, &self.interrupt) {
+                Ok(parts) => parts,
+                Err(failure) => {
+                    say(&format!("error: {}; nothing moved", failure.describe()));
+                    return None;
+                }
+            };
+            if let Some(why) = connection.unplayable(trajectory, self.options.period) {
+                say(&format!("error: {why}; nothing moved"));
+                return None;
+            }
+            Setpoints::new(trajectory, self.options.period)
+        };
+        let streamed = self.stream(&setpoints, trajectory.duration());
+        Some(self.take_state(&outcome, start, &streamed))
+    }
+
+    /// Streams `setpoints` with Ctrl-C armed and a progress bar on a terminal; the `log`
+    /// texts are printed as they are reached.
+    fn stream(&mut self, setpoints: &Setpoints, duration: f64) -> Streamed {
+        let bar = crate::cli::progress::Progress::start(
+            duration,
+            self.options.terminal && std::io::IsTerminal::is_terminal(&std::io::stderr()),
+        );
+        let mut logged = 0;
+        self.interrupt.store(false, Ordering::SeqCst);
+        self.moving.store(true, Ordering::SeqCst);
+        let streamed = match self.arm.open_parts(&self.clock, &self.interrupt) {
+            Ok((connection, port)) => connection.stream(
+                setpoints,
+                self.options.max_following_error,
+                port,
+                &self.clock,
+                &self.interrupt,
+                &mut |s: &Streamed| {
+                    let Some(last) = s.applied.last() else {
+                        return;
+                    };
+                    let reached = setpoints.logs.iter().skip(logged);
+                    for (index, text) in reached.take_while(|(i, _)| *i <= last.index) {
+                        let t = setpoints.time(*index).as_secs_f64();
+                        bar.line(format!("log at t = {t:.2} s: {text}"));
+                        logged += 1;
+                    }
+                    let t = setpoints.time(last.index).as_secs_f64();
+                    bar.update(
+                        (t * 1e3) as u64,
+                        (duration * 1e3) as u64,
+                        format!("{t:.1} / {duration:.1} s"),
+                    );
+                },
+            ),
+            Err(failure) => Streamed::failed(failure),
+        };
+        self.moving.store(false, Ordering::SeqCst);
+        bar.finish();
+        streamed
+    }
+
+    /// After a stream: the joints and suction from the device, the blocks from a simulator
+    /// (or, from an arm, as the plan leaves them when it ran to its end), and what happened
+    /// said.
+    fn take_state(
+        &mut self,
+        outcome: &Outcome,
+        start: &ArmState,
+        streamed: &Streamed,
+    ) -> (World, Option<Failure>) {
+        let failure = streamed.failure.as_ref().map(|(f, _)| f.clone());
+        let link_lost = failure.as_ref().is_some_and(Failure::is_link);
+        let mut world = start.world.clone();
+        let mut joints = self.state.joints;
+        let mut suction = self.state.suction;
+        if let Some((connection, port)) = self.arm.session_parts() {
+            let feedback = connection.device().feedback;
+            joints = Joints::from(feedback.joints);
+            suction = feedback.suction;
+            if !link_lost {
+                let _ = connection.rest(port);
+                if let Some(blocks) = connection.read_world(port, &self.clock) {
+                    let blocks = blocks.to_vec();
+                    let flange = self
+                        .robot
+                        .flange(&Joints::from(connection.device().feedback.joints));
+                    if let Err(why) = place_blocks(&mut world, &blocks, &flange) {
+                        say(&format!("warning: {why}"));
+                    }
+                } else if failure.is_none() {
+                    if let Some(end) = &outcome.end {
+                        world = end.world.clone();
+                    }
+                }
+            }
+        }
+        if link_lost {
+            // The next motion opens the session again.
+            self.arm.connection = None;
+        }
+        if failure.is_none() {
+            if let Some(end) = &outcome.end {
+                self.state.tool = end.tool;
+            }
+        }
+        self.state.joints = joints;
+        self.state.suction = suction;
+        for (mine, now) in self.state.world.blocks.iter_mut().zip(&world.blocks) {
+            mine.pose = now.pose;
+        }
+        self.state.world.held = world.held;
+        match &failure {
+            None => {
+                let t = streamed.duration.as_secs_f64();
+                say(&format!("done in {t:.2} s"));
+            }
+            Some(Failure::Interrupted) => say(&format!(
+                "stopped (Ctrl-C): the arm is at {}",
+                save::joints_text(&self.state.joints)
+            )),
+            Some(f) => say(&format!(
+                "error: {}; the arm is at {}",
+                f.describe(),
+                save::joints_text(&self.state.joints)
+            )),
+        }
+        (world, failure)
+    }
+
+    /// When the session's scene changed (a `block`, `obstacle` or `table` typed or loaded),
+    /// the world follows: blocks keep where they are, new ones stand where declared; the
+    /// built-in simulator starts again with them (at the arm's joints) when blocks came.
+    fn sync_scene(&mut self) {
+        let scene = self.session.scene().clone();
+        if scene == self.scene {
+            return;
+        }
+        let mut world = World::new(&scene);
+        for (new, old) in world.blocks.iter_mut().zip(&self.state.world.blocks) {
+            new.pose = old.pose;
+        }
+        world.held = self.state.world.held;
+        let blocks_came = scene.blocks.len() != self.scene.blocks.len();
+        self.state.world = world;
+        self.scene = scene;
+        if !blocks_came {
+            return;
+        }
+        if !self.arm.builtin() {
+            say(
+                "note: an arm does not report its blocks, and a simulator on --port keeps its \
+                 own: the blocks are where the scene declares them",
+            );
+            return;
+        }
+        if self.state.world.held.is_some() || self.state.suction {
+            say(
+                "warning: the built-in simulator takes the new blocks when the suction is off; \
+                 switch it off, then declare them",
+            );
+            return;
+        }
+        let mut sim_scene = self.scene.clone();
+        for (b, w) in sim_scene.blocks.iter_mut().zip(&self.state.world.blocks) {
+            b.pose = w.pose;
+        }
+        let joints = self.state.joints;
+        match self
+            .arm
+            .restart_builtin(self.robot, &sim_scene, joints, &self.clock, &self.interrupt)
+        {
+            Ok(()) => say(&format!(
+                "the built-in simulator has the new blocks: {}",
+                self.arm.name
+            )),
+            Err(e) => say(&format!("error: cannot start {} again: {}", e.what, e.why)),
+        }
+    }
+
+    fn teach(&mut self, name: &str, input: &str) -> Done {
+        let span = self.session.command(input);
+        let tool = self.session.tool();
+        let pose = self.robot.clone().with_tool(tool).fk(&self.state.joints);
+        if let Err(why) = self.session.bind(name, Value::Pose(pose), span) {
+            say(&format!("error: {why}"));
+            return Done::Failed;
+        }
+        let (branch, _) = self.robot.branch_of(&self.state.joints);
+        let taught = Taught {
+            name: name.to_string(),
+            pose,
+            joints: self.state.joints,
+            branch,
+            tool,
+        };
+        match self.taught.iter_mut().find(|t| t.name == name) {
+            Some(old) => *old = taught,
+            None => self.taught.push(taught),
+        }
+        say(&format!("{name} = {}", save::pose_text(&pose)));
+        Done::Ok
+    }
+
+    fn save(&mut self, path: &str) -> Done {
+        if self.taught.is_empty() {
+            say("error: no points taught yet: `teach NAME` names the pose the arm is at");
+            return Done::Failed;
+        }
+        let text = save::script(&self.taught, self.robot);
+        match std::fs::write(path, text) {
+            Ok(()) => {
+                let n = self.taught.len();
+                say(&format!(
+                    "saved {n} point{} to {path}",
+                    if n == 1 { "" } else { "s" }
+                ));
+                Done::Ok
+            }
+            Err(e) => {
+                say(&format!(
+                    "error: cannot write {path}: {}",
+                    crate::cli::io_reason(&e)
+                ));
+                Done::Failed
+            }
+        }
+    }
+
+    fn load(&mut self, path: &str, input: &str) -> Done {
+        let span = self.session.command(input);
+        let at = input.find(path).unwrap_or(0);
+        let path_span = crate::lang::source::Span::new(span.file, at, at + path.len());
+        let before = self.session.names();
+        let found = self.session.load(path, path_span);
+        self.show(&found, self.session.sources());
+        if found.has_errors() {
+            say("nothing loaded");
+            return Done::Failed;
+        }
+        let new: Vec<String> = (self.session.names().into_iter())
+            .filter(|n| !before.contains(n))
+            .collect();
+        say(&format!(
+            "loaded {path}: {}",
+            if new.is_empty() {
+                "no new names".to_string()
+            } else {
+                new.join(", ")
+            }
+        ));
+        self.sync_scene();
+        Done::Ok
+    }
+
+    /// `run FILE`: the script elaborated on its own, checked and run from where the arm is,
+    /// and its `expect`s checked on where a simulator's blocks end.
+    fn run_file(&mut self, path: &str) -> Done {
+        let loaded = match crate::lang::load(path.as_ref(), self.loader, self.robot) {
+            Ok(loaded) => loaded,
+            Err(e) => {
+                say(&format!(
+                    "error: cannot read {path}: {}",
+                    crate::cli::io_reason(&e)
+                ));
+                return Done::Failed;
+            }
+        };
+        self.show(&loaded.diagnostics, &loaded.sources);
+        if loaded.diagnostics.has_errors() {
+            say("nothing moved");
+            return Done::Failed;
+        }
+        let start = match self.start_for(&loaded.mission.scene) {
+            Ok(start) => start,
+            Err(why) => {
+                say(&format!("error: {why}; nothing moved"));
+                return Done::Failed;
+            }
+        };
+        let Some((world, failure)) = self.perform(&loaded.mission, &start, Some(&loaded.sources))
+        else {
+            return Done::Failed;
+        };
+        if failure.is_some() {
+            return Done::Failed;
+        }
+        if !self.arm.simulated() {
+            return Done::Ok;
+        }
+        let mut ok = true;
+        for e in &loaded.mission.scene.expects {
+            let verdict = evaluate(e, &world);
+            let at = loaded.sources.location(e.span);
+            if verdict.ok {
+                say(&format!("expect at {at}: holds"));
+            } else {
+                ok = false;
+                say(&format!(
+                    "expect at {at}: does not hold: {}",
+                    verdict.detail
+                ));
+            }
+        }
+        if ok { Done::Ok } else { Done::Failed }
+    }
+
+    /// The arm's state in a script's scene: its table and obstacles, and the session's blocks
+    /// where they are now. The script declares no blocks, or the session's, in order.
+    fn start_for(&self, scene: &Scene) -> Result<ArmState, String> {
+        let mut start = self.state.clone();
+        let mine: Vec<&str> = (self.state.world.blocks.iter())
+            .map(|b| b.name.as_str())
+            .collect();
+        let theirs: Vec<&str> = scene.blocks.iter().map(|b| b.name.as_str()).collect();
+        if !theirs.is_empty() && theirs != mine {
+            return Err(format!(
+                "the script's scene has the blocks {} and this session {}: start the session \
+                 with the script (`arm repl FILE.arm`), or `load` it first",
+                list(&theirs),
+                list(&mine)
+            ));
+        }
+        let mut world = World::new(scene);
+        world.blocks.clone_from(&self.state.world.blocks);
+        world.held = self.state.world.held;
+        start.world = world;
+        start.tool = nalgebra::Isometry3::identity();
+        Ok(start)
+    }
+
+    fn show(&self, diagnostics: &Diagnostics, sources: &SourceMap) {
+        let sorted = diagnostics.sorted();
+        if !sorted.is_empty() {
+            say(&render(&sorted, sources, self.options.style, 100));
+        }
+    }
+
+    /// `where`: joints, the tool point, the branch, the suction and the held block.
+    fn where_text(&self) -> String {
+        let q = self.state.joints;
+        let tool = self.session.tool();
+        let pose = self.robot.clone().with_tool(tool).fk(&q);
+        let (branch, singular) = self.robot.branch_of(&q);
+        let singular: Vec<&str> = singular.names().collect();
+        let near = if singular.is_empty() {
+            String::new()
+        } else {
+            format!("  (singular: {})", singular.join(", "))
+        };
+        let held = (self.state.world.held)
+            .and_then(|h| self.state.world.blocks.get(h.block))
+            .map_or_else(|| "nothing".to_string(), |b| format!("`{}`", b.name));
+        let tool_words = if tool == nalgebra::Isometry3::identity() {
+            String::new()
+        } else {
+            format!("  (with tool {})", save::pose_text(&tool))
+        };
+        format!(
+            "joints   {}\ntool     {}{tool_words}\nbranch   {}{near}\nsuction  {}\nholding  {held}",
+            save::joints_text(&q),
+            save::pose_text(&pose),
+            save::conf(branch),
+            if self.state.suction { "on" } else { "off" },
+        )
+    }
+
+    fn points_text(&self) -> String {
+        if self.taught.is_empty() {
+            return "no points taught yet: `teach NAME` names the pose the arm is at".to_string();
+        }
+        (self.taught.iter())
+            .map(|t| {
+                format!(
+                    "{} = {}  {}",
+                    t.name,
+                    save::pose_text(&t.pose),
+                    save::conf(t.branch)
+                )
+            })
+            .collect::<Vec<_>>()
+            .join("\n")
+    }
+}
+
+fn list(names: &[&str]) -> String {
+    if names.is_empty() {
+        "none".to_string()
+    } else {
+        names
+            .iter()
+            .map(|n| format!("`{n}`"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+}
+
+fn short(v: f64) -> String {
+    crate::lang::value::short(v)
+}
