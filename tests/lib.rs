@@ -21,6 +21,7 @@ mod kinematics;
 mod language;
 mod link_input;
 mod plan;
+mod repl;
 mod robustness;
 mod run;
 mod state;

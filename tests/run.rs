@@ -35,7 +35,7 @@ const PERIOD: Duration = Duration::from_millis(20);
 /// Streams in real time run one at a time, so that their timing is not another's load.
 static REAL_TIME: Mutex<()> = Mutex::new(());
 
-fn real_time() -> MutexGuard<'static, ()> {
+pub(crate) fn real_time() -> MutexGuard<'static, ()> {
     REAL_TIME
         .lock()
         .unwrap_or_else(std::sync::PoisonError::into_inner)

@@ -70,7 +70,7 @@ pub(crate) fn run(args: &ReplArgs) -> Result<(), Failure> {
             return Err(super::unreadable(file, &e));
         }
         let shown = file.display().to_string();
-        let at = session.command(&format!("load {shown}"));
+        let at = session.argument(&format!("load {shown}"));
         let path = crate::lang::source::Span::new(at.file, 5, 5 + shown.len());
         let found = session.load(&shown, path);
         let sorted = found.sorted();

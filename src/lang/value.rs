@@ -71,19 +71,21 @@ impl fmt::Display for Value {
             Value::Pose(p) => {
                 let t = p.translation.vector;
                 let e = euler_xyz(&p.rotation);
+                let c = |v: f64| short(denoise(v));
                 write!(
                     f,
                     "p({}, {}, {}, {}, {}, {})",
-                    short(t.x),
-                    short(t.y),
-                    short(t.z),
-                    short(rad_to_deg(e.rx)),
-                    short(rad_to_deg(e.ry)),
-                    short(rad_to_deg(e.rz))
+                    c(t.x),
+                    c(t.y),
+                    c(t.z),
+                    c(rad_to_deg(e.rx)),
+                    c(rad_to_deg(e.ry)),
+                    c(rad_to_deg(e.rz))
                 )
             }
             Value::Joints(q) => {
-                let parts: Vec<String> = q.iter().map(|v| short(rad_to_deg(*v))).collect();
+                let parts: Vec<String> =
+                    (q.iter()).map(|v| short(denoise(rad_to_deg(*v)))).collect();
                 write!(f, "j({})", parts.join(", "))
             }
             Value::Block(b) => write!(f, "block #{}", b.0),
@@ -91,6 +93,12 @@ impl fmt::Display for Value {
             Value::Unknown => f.write_str("(known when called)"),
         }
     }
+}
+
+/// A pose or joint coordinate with rounding noise (below 1e-9 mm or deg, as in `fk` of a
+/// pose a script wrote) taken as 0, so that `p(250, 0, 200, ...)` does not read `9.2e-14`.
+fn denoise(v: f64) -> f64 {
+    if v.abs() < 1e-9 { 0.0 } else { v }
 }
 
 /// A number with at most 3 decimals, no trailing zeros; very large or small magnitudes in

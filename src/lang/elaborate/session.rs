@@ -131,6 +131,13 @@ impl<'a> Session<'a> {
         Span::new(file, 0, text.len())
     }
 
+    /// Registers a command-line argument (`arm repl FILE`'s `load FILE`) as a source named
+    /// `<command line>`, like [`Session::command`] but outside the numbered inputs.
+    pub fn argument(&mut self, text: &str) -> Span {
+        let file = self.e.add_file(PathBuf::from("<command line>"), text);
+        Span::new(file, 0, text.len())
+    }
+
     fn next_source(&mut self, text: &str) -> FileId {
         self.inputs += 1;
         self.e

@@ -1,0 +1,406 @@
+//! `arm repl` end to end: the real binary on the built-in simulator over its pseudo-terminal,
+//! fed by a pipe (line by line, no prompt, exit 1 if a command failed) and driven under a
+//! real terminal (tmux: the line editor, completion, Ctrl-C during a motion and at the prompt,
+//! Ctrl-D, the history file).
+
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+use armscript::lang::value::Value;
+use armscript::lang::{Loader, Session};
+use armscript::robot::{Joints, Robot};
+
+use crate::common::code;
+
+/// A directory of this test's own.
+fn dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("armscript-repl-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("a temp dir");
+    dir
+}
+
+/// `arm repl ARGS` in `cwd` with `input` piped to it, on simulated time.
+fn repl(cwd: &Path, args: &[&str], input: &str) -> Output {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_arm"))
+        .arg("repl")
+        .arg("--fast")
+        .args(args)
+        .current_dir(cwd)
+        .env("NO_COLOR", "1")
+        .env("XDG_DATA_HOME", cwd.join("data"))
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the arm binary runs");
+    child
+        .stdin
+        .take()
+        .expect("stdin")
+        .write_all(input.as_bytes())
+        .expect("the input is written");
+    child.wait_with_output().expect("arm repl ends")
+}
+
+fn text(output: &Output) -> String {
+    String::from_utf8_lossy(&output.stdout).into_owned()
+}
+
+/// The joints every `where` printed, in order (deg).
+fn wheres(out: &str) -> Vec<[f64; 6]> {
+    out.lines()
+        .filter_map(|l| l.strip_prefix("joints   j("))
+        .map(|rest| {
+            let inner = rest.trim_end_matches(')');
+            let values: Vec<f64> = inner
+                .split(',')
+                .map(|v| v.trim().parse().expect("a number"))
+                .collect();
+            values.try_into().expect("six joints")
+        })
+        .collect()
+}
+
+struct Fs;
+
+impl Loader for Fs {
+    fn load(&self, path: &Path) -> std::io::Result<String> {
+        std::fs::read_to_string(path)
+    }
+}
+
+const PICK: &str = "\
+table z 0mm
+block c at p(250, 0, 0, 0, 0, 0) size (30, 30, 30)
+let above_c = above(top(c), 50mm)
+expect c at p(250, 100, 0, 0, 0, 0)
+";
+
+#[test]
+fn jog_where_teach_and_save_give_a_script_that_checks_with_the_taught_poses() {
+    let dir = dir("teach");
+    let input = "\
+jog j2 +30
+jog j3 +60
+step 2deg
+jog j1 +
+jog j1 +
+where
+teach A
+jog z -20
+jog tool ry 10
+where
+teach B
+points
+save taught.arm
+";
+    let out = repl(&dir, &[], input);
+    let printed = text(&out);
+    assert_eq!(
+        code(&out),
+        0,
+        "{printed}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // No prompt when piped.
+    assert!(!printed.contains("arm>"), "{printed}");
+    let at = wheres(&printed);
+    assert_eq!(at.len(), 2, "{printed}");
+    assert_eq!(at[0], [4.0, 30.0, 60.0, 0.0, 0.0, 0.0], "{printed}");
+    // `arm check` accepts the saved file ...
+    let saved = dir.join("taught.arm");
+    let checked = crate::common::arm(&["check", saved.to_str().expect("utf-8")]);
+    assert_eq!(
+        code(&checked),
+        0,
+        "{}",
+        String::from_utf8_lossy(&checked.stdout)
+    );
+    // ... and it binds the poses the arm was at when taught, to the 3 decimals it writes.
+    let robot = Robot::zju1();
+    let mut session = Session::new(&robot, &Fs);
+    let path = saved.to_str().expect("utf-8");
+    let span = session.command(&format!("load {path}"));
+    assert!(!session.load(path, span).has_errors());
+    for (name, deg) in [("A", at[0]), ("B", at[1])] {
+        let q = Joints::from(deg.map(f64::to_radians));
+        let Some(Value::Pose(p)) = session.value(name) else {
+            panic!(
+                "{name} is not a pose in {}",
+                std::fs::read_to_string(&saved).unwrap()
+            );
+        };
+        let fk = robot.fk(&q);
+        // The joints were printed to 3 decimals of a degree: ~0.01 mm at the tool.
+        let off = (p.translation.vector - fk.translation.vector).norm();
+        assert!(off < 0.05, "{name}: {off} mm from fk of {deg:?}");
+        assert!(p.rotation.angle_to(&fk.rotation) < 1e-3, "{name}");
+    }
+    // B is 20 mm below A, turned 10 deg about the tool's y.
+    let (Some(Value::Pose(a)), Some(Value::Pose(b))) = (session.value("A"), session.value("B"))
+    else {
+        panic!("poses");
+    };
+    let dz = b.translation.vector.z - a.translation.vector.z;
+    assert!((dz + 20.0).abs() < 1e-3, "{dz}");
+    assert!((a.rotation.angle_to(&b.rotation) - 10f64.to_radians()).abs() < 1e-5);
+    assert!(
+        printed.contains("saved 2 points to taught.arm"),
+        "{printed}"
+    );
+}
+
+#[test]
+fn a_refused_jog_or_statement_moves_nothing_and_says_why() {
+    let dir = dir("refused");
+    std::fs::write(dir.join("pick.arm"), PICK).expect("write");
+    let input = "\
+moveJ above_c
+where
+jog j2 -200
+jog z 900
+jog z -60
+moveJ nowhere
+moveL p(250, 0, 100, 180, 0, 0) speed 50mm
+where
+";
+    let out = repl(&dir, &["pick.arm"], input);
+    let printed = text(&out);
+    // Piped, a failed command makes the exit code 1: five failed here.
+    assert_eq!(code(&out), 1, "{printed}");
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("5 commands failed"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let at = wheres(&printed);
+    assert_eq!(at.len(), 2, "{printed}");
+    assert_eq!(at[0], at[1], "a refused command moved the arm: {printed}");
+    for (code, what) in [
+        ("arm::limit", "joint 2"),
+        ("arm::reach", "out of reach"),
+        ("arm::collision", "hits the block `c`"),
+        ("arm::name", "`nowhere` is not bound"),
+        ("arm::unit", ""),
+    ] {
+        assert!(printed.contains(code), "no {code} in {printed}");
+        assert!(printed.contains(what), "no {what} in {printed}");
+    }
+    // The diagnostics point into what was typed: the jog's whole command, the statement's name.
+    assert!(printed.contains("[<repl 2>:1:1]"), "{printed}");
+    assert!(printed.contains("[<repl 5>:1:7]"), "{printed}");
+    assert_eq!(printed.matches("nothing moved").count(), 5, "{printed}");
+}
+
+#[test]
+fn blocks_picked_by_typed_statements_stay_where_they_were_put() {
+    let dir = dir("pick");
+    std::fs::write(dir.join("pick.arm"), PICK).expect("write");
+    // Where the script expects `c`: what `run` checks on the simulator's world at the end.
+    std::fs::write(dir.join("check_c.arm"), "import \"pick.arm\"\nwait 10ms\n").expect("write");
+    let input = "\
+proc take(P) {
+  moveJ above(P, 50mm)
+  moveL P
+  suction on
+  moveL above(P, 50mm)
+}
+take(top(c))
+where
+jog y 100
+moveL p(250, 100, 30, 180, 0, 0)
+suction off
+where
+repeat 2 {
+  moveJ above_c
+  moveJ p(250, 100, 100, 180, 0, 0)
+}
+where
+run check_c.arm
+";
+    let out = repl(&dir, &["pick.arm"], input);
+    let printed = text(&out);
+    assert_eq!(
+        code(&out),
+        0,
+        "{printed}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let holding: Vec<&str> = printed
+        .lines()
+        .filter_map(|l| l.strip_prefix("holding  "))
+        .collect();
+    assert_eq!(holding, vec!["`c`", "nothing", "nothing"], "{printed}");
+    // The block stays where it was put (the simulator keeps its world through the session),
+    // and the script run from there finds it where it expects it.
+    assert!(
+        printed.contains("expect at pick.arm:4:1: holds"),
+        "{printed}"
+    );
+}
+
+/// A tmux server of this test's own, with one window running a command.
+struct Tmux {
+    socket: String,
+}
+
+impl Tmux {
+    /// Whether tmux runs here (`.ci/run` installs it; `cargo test` alone may not have it).
+    fn available() -> bool {
+        Command::new("tmux")
+            .arg("-V")
+            .output()
+            .is_ok_and(|o| o.status.success())
+    }
+
+    fn start(name: &str, command: &str) -> Tmux {
+        let socket = format!("armscript-{name}-{}", std::process::id());
+        let t = Tmux { socket };
+        let ok = t
+            .tmux(&[
+                "-f",
+                "/dev/null",
+                "new-session",
+                "-d",
+                "-s",
+                "main",
+                "-x",
+                "160",
+                "-y",
+                "50",
+            ])
+            .arg(command)
+            .status()
+            .expect("tmux runs");
+        assert!(ok.success(), "tmux new-session failed");
+        t
+    }
+
+    fn tmux(&self, args: &[&str]) -> Command {
+        let mut c = Command::new("tmux");
+        c.args(["-L", &self.socket]).args(args);
+        c
+    }
+
+    /// Types `keys` (tmux key names: `Enter`, `C-c`, `Tab`, or literal text with `-l`).
+    fn keys(&self, keys: &[&str]) {
+        let mut args = vec!["send-keys", "-t", "main"];
+        args.extend_from_slice(keys);
+        let ok = self.tmux(&args).status().expect("tmux send-keys");
+        assert!(ok.success());
+    }
+
+    /// Types `text` literally, then Enter.
+    fn line(&self, text: &str) {
+        self.keys(&["-l", text]);
+        self.keys(&["Enter"]);
+    }
+
+    /// The screen and its scrollback, wrapped lines joined.
+    fn screen(&self) -> String {
+        let out = self
+            .tmux(&["capture-pane", "-p", "-J", "-S", "-500", "-t", "main"])
+            .output()
+            .expect("tmux capture-pane");
+        String::from_utf8_lossy(&out.stdout).into_owned()
+    }
+
+    /// Waits until the screen shows `text` `count` times, and gives the screen.
+    fn wait_for(&self, text: &str, count: usize) -> String {
+        let deadline = Instant::now() + Duration::from_secs(60);
+        loop {
+            let screen = self.screen();
+            if screen.matches(text).count() >= count {
+                return screen;
+            }
+            assert!(
+                Instant::now() < deadline,
+                "`{text}` x{count} never showed:\n{screen}"
+            );
+            std::thread::sleep(Duration::from_millis(50));
+        }
+    }
+}
+
+impl Drop for Tmux {
+    fn drop(&mut self) {
+        let _ = self.tmux(&["kill-server"]).status();
+    }
+}
+
+#[test]
+fn under_a_terminal_completion_ctrl_c_and_ctrl_d_work_and_history_is_kept() {
+    if !Tmux::available() {
+        eprintln!("skipped: tmux is not installed (.ci/run installs it)");
+        return;
+    }
+    let _one_at_a_time = crate::run::real_time();
+    let dir = dir("terminal");
+    let exit = dir.join("exit");
+    let _ = std::fs::remove_file(&exit);
+    let command = format!(
+        "cd '{}' && NO_COLOR=1 XDG_DATA_HOME='{}' '{}' repl; echo \"exit=$?\" > '{}'",
+        dir.display(),
+        dir.join("data").display(),
+        env!("CARGO_BIN_EXE_arm"),
+        exit.display()
+    );
+    let t = Tmux::start("terminal", &command);
+    t.wait_for("connected to the built-in simulator", 1);
+    t.wait_for("arm> ", 1);
+    t.line("jog j2 +20");
+    t.wait_for("done in", 1);
+    // Tab completes `whe` to `where`.
+    t.keys(&["-l", "whe"]);
+    t.keys(&["Tab"]);
+    t.keys(&["Enter"]);
+    let screen = t.wait_for("joints   j(", 1);
+    assert!(screen.contains("joints   j(0, 20, 0, 0, 0, 0)"), "{screen}");
+    // Ctrl-C during a long motion stops the arm and gives the prompt back.
+    t.line("moveJ j(90, 20, 0, 0, 0, 0) in 30s");
+    std::thread::sleep(Duration::from_millis(1500));
+    t.keys(&["C-c"]);
+    t.wait_for("stopped (Ctrl-C)", 1);
+    t.line("where");
+    let screen = t.wait_for("joints   j(", 2);
+    let at = wheres(&screen);
+    let j1 = at[1][0];
+    assert!(
+        j1 > 0.0 && j1 < 30.0,
+        "joint 1 at {j1} deg after the stop:\n{screen}"
+    );
+    // Ctrl-C at the prompt drops the line typed: `where` then runs alone.
+    t.keys(&["-l", "this is not run"]);
+    t.keys(&["C-c"]);
+    t.line("where");
+    let screen = t.wait_for("joints   j(", 3);
+    assert!(!screen.contains("this is not runwhere"), "{screen}");
+    assert_eq!(wheres(&screen)[2], at[1], "{screen}");
+    // An open `{` goes on over the next lines.
+    t.line("repeat 2 {");
+    t.line("  log \"Ctrl-C drops this unfinished body\"");
+    t.keys(&["C-c"]);
+    t.line("repeat 2 {");
+    t.line("  wait 10ms");
+    t.line("}");
+    t.wait_for("done in", 2);
+    // Ctrl-D ends the session cleanly, and the history is kept.
+    t.keys(&["C-d"]);
+    let deadline = Instant::now() + Duration::from_secs(30);
+    while !exit.exists() {
+        assert!(
+            Instant::now() < deadline,
+            "the session did not end:\n{}",
+            t.screen()
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let code = std::fs::read_to_string(&exit).expect("the exit file");
+    assert_eq!(code.trim(), "exit=0", "{}", t.screen());
+    let history =
+        std::fs::read_to_string(dir.join("data/armscript/history")).expect("the history file");
+    assert!(history.contains("jog j2 +20"), "{history}");
+    assert!(history.contains("where"), "{history}");
+}
