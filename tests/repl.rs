@@ -95,6 +95,8 @@ where
 teach B
 points
 save taught.arm
+home
+where
 ";
     let out = repl(&dir, &[], input);
     let printed = text(&out);
@@ -107,8 +109,10 @@ save taught.arm
     // No prompt when piped.
     assert!(!printed.contains("arm>"), "{printed}");
     let at = wheres(&printed);
-    assert_eq!(at.len(), 2, "{printed}");
+    assert_eq!(at.len(), 3, "{printed}");
     assert_eq!(at[0], [4.0, 30.0, 60.0, 0.0, 0.0, 0.0], "{printed}");
+    // `home`, a statement of the language, took the arm back to the zero position.
+    assert_eq!(at[2], [0.0; 6], "{printed}");
     // `arm check` accepts the saved file ...
     let saved = dir.join("taught.arm");
     let checked = crate::common::arm(&["check", saved.to_str().expect("utf-8")]);
@@ -403,4 +407,143 @@ fn under_a_terminal_completion_ctrl_c_and_ctrl_d_work_and_history_is_kept() {
         std::fs::read_to_string(dir.join("data/armscript/history")).expect("the history file");
     assert!(history.contains("jog j2 +20"), "{history}");
     assert!(history.contains("where"), "{history}");
+}
+
+/// `arm repl ARGS` on the wall clock (for `--port`), `input` piped.
+fn repl_on_port(cwd: &Path, args: &[&str], input: &str) -> Output {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_arm"))
+        .arg("repl")
+        .args(args)
+        .current_dir(cwd)
+        .env("NO_COLOR", "1")
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the arm binary runs");
+    child
+        .stdin
+        .take()
+        .expect("stdin")
+        .write_all(input.as_bytes())
+        .expect("the input is written");
+    child.wait_with_output().expect("arm repl ends")
+}
+
+#[test]
+fn on_a_port_one_session_carries_every_motion_and_ends_with_the_drives_off() {
+    let _one_at_a_time = crate::run::real_time();
+    let dir = dir("port");
+    let sim = crate::run::Sim::new("tests/fixtures/run_short.arm");
+    let path = sim.path();
+    let out = repl_on_port(
+        &dir,
+        &["--port", &path],
+        "jog j2 +10\njog j1 -5\nstop\nwhere\nquit\nwhere\n",
+    );
+    let printed = text(&out);
+    assert_eq!(
+        code(&out),
+        0,
+        "{printed}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // `quit` ends the session: the `where` after it is not run.
+    assert_eq!(
+        wheres(&printed),
+        vec![[-5.0, 10.0, 0.0, 0.0, 0.0, 0.0]],
+        "{printed}"
+    );
+    assert!(printed.contains("stopped: drives off"), "{printed}");
+    let (device, events) = sim.stop();
+    let q = device.joints();
+    let want = Joints::from([-5f64.to_radians(), 10f64.to_radians(), 0.0, 0.0, 0.0, 0.0]);
+    assert!((q - want).amax() < 1e-12, "the simulator is at {q:?}");
+    assert_eq!(device.state(), armscript::protocol::State::Disabled);
+    // One session: one handshake for both jogs.
+    let connected = events
+        .iter()
+        .filter(|(_, e)| matches!(e, armscript::sim::Event::Connected))
+        .count();
+    assert_eq!(connected, 1, "{events:?}");
+}
+
+#[test]
+fn a_scene_loaded_later_reaches_the_built_in_simulator() {
+    let dir = dir("load");
+    std::fs::write(dir.join("pick.arm"), PICK).expect("write");
+    let input = "\
+jog j2 +20
+load pick.arm
+expect c at p(250, 0, 0, 0, 0, 0)
+moveJ above_c
+moveL top(c)
+suction on
+moveL above_c
+where
+expect c at p(250, 0, 0, 0, 0, 0)
+help jog
+help nonsense
+load missing.arm
+";
+    let out = repl(&dir, &[], input);
+    let printed = text(&out);
+    // Three failed: the `expect` that does not hold, the unknown topic and the missing file.
+    assert_eq!(code(&out), 1, "{printed}");
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("3 commands failed"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // An `expect` typed is asked of the world as it is: `c` where declared, then in the cup.
+    assert!(
+        printed.contains("expect at <repl 3>:1:1: holds now"),
+        "{printed}"
+    );
+    assert!(
+        printed.contains("expect at <repl 8>:1:1: does not hold now: `c` is still in the cup"),
+        "{printed}"
+    );
+    assert!(printed.contains("loaded pick.arm: above_c, c"), "{printed}");
+    assert!(
+        printed.contains("started again with the new blocks"),
+        "{printed}"
+    );
+    assert!(printed.contains("holding  `c`"), "{printed}");
+    assert!(printed.contains("jog tool z 5"), "{printed}");
+    assert!(printed.contains("no help on `nonsense`"), "{printed}");
+    assert!(printed.contains("cannot read `missing.arm`"), "{printed}");
+    assert!(printed.contains("nothing loaded"), "{printed}");
+}
+
+#[test]
+fn the_exit_code_says_what_went_wrong_before_the_session() {
+    let dir = dir("codes");
+    std::fs::write(dir.join("broken.arm"), "let A = nowhere\nmoveJ A\n").expect("write");
+    let out = repl(&dir, &["missing.arm"], "");
+    assert_eq!(code(&out), 2, "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("cannot read missing.arm"));
+    let out = repl(&dir, &["broken.arm"], "");
+    assert_eq!(code(&out), 1);
+    assert!(
+        text(&out).contains("`nowhere` is not bound"),
+        "{}",
+        text(&out)
+    );
+    let out = repl_on_port(&dir, &["--port", "/dev/no-such-port"], "where\n");
+    assert_eq!(code(&out), 3, "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("cannot open /dev/no-such-port"));
+    // An input that ends inside a body is a failure, and so is a wrong command.
+    let out = repl(&dir, &[], "repeat 2 {\n  wait 1ms\n");
+    assert_eq!(code(&out), 1);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("ends inside"));
+    let out = repl(&dir, &[], "jog q 5\n");
+    assert_eq!(code(&out), 1);
+    assert!(
+        text(&out).contains("error: write `jog AXIS [AMOUNT]`"),
+        "{}",
+        text(&out)
+    );
+    let out = repl(&dir, &[], "help\nwhere\n");
+    assert_eq!(code(&out), 0);
 }

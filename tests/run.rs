@@ -50,14 +50,14 @@ impl Loader for Fs {
 }
 
 /// A simulated arm served on a pseudo-terminal by this process, on the wall clock.
-struct Sim {
+pub(crate) struct Sim {
     running: Running,
     events: Arc<Mutex<Vec<(Instant, Event)>>>,
 }
 
 impl Sim {
     /// With the scene of the script at `scene`, at the zero position.
-    fn new(scene: &str) -> Sim {
+    pub(crate) fn new(scene: &str) -> Sim {
         Sim::at(scene, Joints::zeros())
     }
 
@@ -77,12 +77,12 @@ impl Sim {
         Sim { running, events }
     }
 
-    fn path(&self) -> String {
+    pub(crate) fn path(&self) -> String {
         self.running.path.clone()
     }
 
     /// Stops it: the device as it is, and what happened to it.
-    fn stop(self) -> (Device, Vec<(Instant, Event)>) {
+    pub(crate) fn stop(self) -> (Device, Vec<(Instant, Event)>) {
         // The thread first: it tells its last events after it has sent its last bytes.
         let device = self.running.stop().expect("the simulator thread ends");
         let events = self.events.lock().map(|v| v.clone()).unwrap_or_default();

@@ -246,9 +246,25 @@ impl<'a> Repl<'a> {
             say("nothing moved");
             return Done::Failed;
         }
+        let expects_before = self.scene.expects.len();
         self.sync_scene();
+        // An `expect` typed at the prompt is asked of the world as it is now.
+        let mut done = Done::Ok;
+        for e in self.scene.expects.iter().skip(expects_before) {
+            let verdict = evaluate(e, &self.state.world);
+            let at = self.session.sources().location(e.span);
+            if verdict.ok {
+                say(&format!("expect at {at}: holds now"));
+            } else {
+                say(&format!(
+                    "expect at {at}: does not hold now: {}",
+                    verdict.detail
+                ));
+                done = Done::Failed;
+            }
+        }
         if entered.mission.instructions.is_empty() {
-            return Done::Ok;
+            return done;
         }
         let mut mission = entered.mission;
         // The scene's `expect`s are about a whole task, not one statement of it.
@@ -453,7 +469,7 @@ impl<'a> Repl<'a> {
             .restart_builtin(self.robot, &sim_scene, joints, &self.clock, &self.interrupt)
         {
             Ok(()) => say(&format!(
-                "the built-in simulator has the new blocks: {}",
+                "{} started again with the new blocks",
                 self.arm.name
             )),
             Err(e) => say(&format!("error: cannot start {} again: {}", e.what, e.why)),
