@@ -38,7 +38,7 @@ pub fn script(points: &[Taught], robot: &Robot) -> String {
         }
         if branches(t, robot) > 1 {
             notes.push(format!(
-                "taught on {0}: `moveJ {1} {0}` reaches it so",
+                "another branch reaches this pose too: `moveJ {1} {0}` goes to it as taught",
                 conf(t.branch),
                 t.name
             ));
