@@ -547,3 +547,41 @@ fn the_exit_code_says_what_went_wrong_before_the_session() {
     let out = repl(&dir, &[], "help\nwhere\n");
     assert_eq!(code(&out), 0);
 }
+
+#[test]
+fn after_a_lost_link_the_next_motion_opens_a_session_again() {
+    use armscript::link::proxy::{Config as ProxyConfig, Direction, Fault, Proxy};
+    let _one_at_a_time = crate::run::real_time();
+    let dir = dir("relink");
+    let sim = crate::run::Sim::new("tests/fixtures/run_short.arm");
+    // A setpoint frame of the first jog never reaches the device: it finds the gap and halts.
+    let faults = vec![Fault::Drop {
+        direction: Direction::ToDevice,
+        frame: 30,
+    }];
+    let proxy = Proxy::start(&sim.path(), ProxyConfig { baud: None, faults }).expect("a proxy");
+    let out = repl_on_port(
+        &dir,
+        &["--port", &proxy.path],
+        "jog j2 +20\njog j2 +10\nwhere\n",
+    );
+    drop(proxy);
+    let printed = text(&out);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(code(&out), 1, "{printed}\n{stderr}");
+    assert!(stderr.contains("1 command failed"), "{stderr}");
+    assert!(
+        printed.contains("error: the arm halted: frames from the host lost"),
+        "{printed}"
+    );
+    assert_eq!(printed.matches("done in").count(), 1, "{printed}");
+    let at = wheres(&printed);
+    assert!(at[0][1] > 10.0 && at[0][1] < 30.0, "{printed}");
+    let (device, events) = sim.stop();
+    let connected = events
+        .iter()
+        .filter(|(_, e)| matches!(e, armscript::sim::Event::Connected))
+        .count();
+    assert_eq!(connected, 2, "{events:?}");
+    assert!((device.joints()[1].to_degrees() - at[0][1]).abs() < 1e-3);
+}
