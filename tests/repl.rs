@@ -193,8 +193,8 @@ where
         assert!(printed.contains(what), "no {what} in {printed}");
     }
     // The diagnostics point into what was typed: the jog's whole command, the statement's name.
-    assert!(printed.contains("[<repl 2>:1:1]"), "{printed}");
-    assert!(printed.contains("[<repl 5>:1:7]"), "{printed}");
+    assert!(printed.contains("[<repl 3>:1:1]"), "{printed}");
+    assert!(printed.contains("[<repl 6>:1:7]"), "{printed}");
     assert_eq!(printed.matches("nothing moved").count(), 5, "{printed}");
 }
 
@@ -337,6 +337,11 @@ impl Drop for Tmux {
 #[test]
 fn under_a_terminal_completion_ctrl_c_and_ctrl_d_work_and_history_is_kept() {
     if !Tmux::available() {
+        // CI installs tmux and asks for this test: there, a missing tmux is a failure.
+        assert!(
+            std::env::var_os("ARMSCRIPT_REQUIRE_TMUX").is_none(),
+            "tmux is required here (ARMSCRIPT_REQUIRE_TMUX is set) but does not run"
+        );
         eprintln!("skipped: tmux is not installed (.ci/run installs it)");
         return;
     }
@@ -375,13 +380,23 @@ fn under_a_terminal_completion_ctrl_c_and_ctrl_d_work_and_history_is_kept() {
         j1 > 0.0 && j1 < 30.0,
         "joint 1 at {j1} deg after the stop:\n{screen}"
     );
+    // The next motion starts from where the arm stopped.
+    t.line("jog j1 -1");
+    t.wait_for("done in", 2);
+    t.line("where");
+    let screen = t.wait_for("joints   j(", 3);
+    let after = wheres(&screen)[2][0];
+    assert!(
+        (after - (j1 - 1.0)).abs() < 2e-3,
+        "{j1} then {after}:\n{screen}"
+    );
     // Ctrl-C at the prompt drops the line typed: `where` then runs alone.
     t.keys(&["-l", "this is not run"]);
     t.keys(&["C-c"]);
     t.line("where");
-    let screen = t.wait_for("joints   j(", 3);
+    let screen = t.wait_for("joints   j(", 4);
     assert!(!screen.contains("this is not runwhere"), "{screen}");
-    assert_eq!(wheres(&screen)[2], at[1], "{screen}");
+    assert_eq!(wheres(&screen)[3], wheres(&screen)[2], "{screen}");
     // An open `{` goes on over the next lines.
     t.line("repeat 2 {");
     t.line("  log \"Ctrl-C drops this unfinished body\"");
@@ -389,7 +404,7 @@ fn under_a_terminal_completion_ctrl_c_and_ctrl_d_work_and_history_is_kept() {
     t.line("repeat 2 {");
     t.line("  wait 10ms");
     t.line("}");
-    t.wait_for("done in", 2);
+    t.wait_for("done in", 3);
     // Ctrl-D ends the session cleanly, and the history is kept.
     t.keys(&["C-d"]);
     let deadline = Instant::now() + Duration::from_secs(30);
@@ -501,7 +516,7 @@ load missing.arm
         "{printed}"
     );
     assert!(
-        printed.contains("expect at <repl 8>:1:1: does not hold now: `c` is still in the cup"),
+        printed.contains("expect at <repl 9>:1:1: does not hold now: `c` is still in the cup"),
         "{printed}"
     );
     assert!(printed.contains("loaded pick.arm: above_c, c"), "{printed}");
@@ -584,4 +599,156 @@ fn after_a_lost_link_the_next_motion_opens_a_session_again() {
         .count();
     assert_eq!(connected, 2, "{events:?}");
     assert!((device.joints()[1].to_degrees() - at[0][1]).abs() < 1e-3);
+}
+
+#[test]
+fn the_session_follows_the_blocks_and_keeps_saved_points_safe() {
+    let dir = dir("follow");
+    std::fs::write(dir.join("pick.arm"), PICK).expect("write");
+    std::fs::write(dir.join("notes.arm"), "# my own script\nlet X = 1mm\n").expect("write");
+    let input = "\
+jog j2 +20 # a comment after a command
+moveJ above_c
+moveL top(c)
+suction on
+moveL above_c
+block d at p(200, -100, 0, 0, 0, 0) size (30, 30, 30)
+moveL p(250, 100, 80, 180, 0, 0)
+moveL p(250, 100, 30, 180, 0, 0)
+suction off
+top(c)
+moveL above(top(c), 30mm)
+block d at p(200, -100, 0, 0, 0, 0) size (30, 30, 30)
+teach P
+save notes.arm
+save points.arm
+moveL p(250, 100, 100, 180, 0, 0) fly
+moveJ nowhere
+";
+    let out = repl(&dir, &["pick.arm"], input);
+    let printed = text(&out);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    // Failed: the block declared while one is held, the save over a script, the lone `fly`, the
+    // unknown name.
+    assert!(stderr.contains("4 commands failed"), "{printed}\n{stderr}");
+    // A block declared while the cup holds one is refused and taken back: declared again once
+    // the suction is off, it is accepted.
+    assert!(printed.contains("the input is taken back"), "{printed}");
+    assert!(
+        printed.contains("started again with the new blocks"),
+        "{printed}"
+    );
+    assert!(!printed.contains("already bound"), "{printed}");
+    // `top(c)` alone prints its value: where `c` is now, not where it was declared.
+    assert!(
+        printed.contains("\np(250, 100, 30, 180, 0, 0)\n"),
+        "{printed}"
+    );
+    // `save` writes over no script of the user's.
+    assert!(printed.contains("error: notes.arm exists and is not a file of taught points"));
+    assert_eq!(
+        std::fs::read_to_string(dir.join("notes.arm")).unwrap(),
+        "# my own script\nlet X = 1mm\n"
+    );
+    assert!(
+        printed.contains("note: at the prompt each input runs on its own"),
+        "{printed}"
+    );
+    // Inputs are numbered as typed: the 17th is the unknown name.
+    assert!(printed.contains("[<repl 17>:1:7]"), "{printed}");
+    // The taught point, loaded in a new session, is taught again and saved with a new one.
+    let input = "\
+load points.arm
+points
+jog j2 +20
+teach Q
+teach P
+save points.arm
+";
+    let out = repl(&dir, &[], input);
+    let printed = text(&out);
+    assert_eq!(
+        code(&out),
+        0,
+        "{printed}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(printed.contains("P = p(250, 100, 60,"), "{printed}");
+    let saved = std::fs::read_to_string(dir.join("points.arm")).unwrap();
+    assert!(
+        saved.contains("let P = ") && saved.contains("let Q = "),
+        "{saved}"
+    );
+    let checked = crate::common::arm(&["check", dir.join("points.arm").to_str().unwrap()]);
+    assert_eq!(code(&checked), 0);
+}
+
+#[test]
+fn a_simulator_s_own_blocks_are_not_taken_into_a_session_that_declares_none() {
+    let _one_at_a_time = crate::run::real_time();
+    let dir = dir("undeclared");
+    // The simulator has the block `b1`; the session knows of no block.
+    let sim = crate::run::Sim::new("tests/fixtures/run_short.arm");
+    let robot = Robot::zju1();
+    let loaded = armscript::lang::load(Path::new("tests/fixtures/run_short.arm"), &Fs, &robot)
+        .expect("the fixture");
+    let b1 = &loaded.mission.scene.blocks[0];
+    let top = armscript::lang::mission::top_of(&b1.pose, b1.size.z);
+    let over = nalgebra::Translation3::new(0.0, 0.0, 30.0) * top;
+    let p = |pose: &nalgebra::Isometry3<f64>| armscript::repl::save::pose_text(pose);
+    let input = format!(
+        "table z 0mm\nmoveJ {}\nmoveL {}\nsuction on\nmoveL {}\nwhere\n",
+        p(&over),
+        p(&top),
+        p(&over)
+    );
+    let out = repl_on_port(&dir, &["--port", &sim.path()], &input);
+    let printed = text(&out);
+    assert_eq!(
+        code(&out),
+        0,
+        "{printed}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(printed.contains("holding  nothing"), "{printed}");
+    // The simulator carries it all the same.
+    let (device, _) = sim.stop();
+    assert!(device.world().held.is_some());
+}
+
+#[test]
+fn piped_ctrl_c_stops_the_motion_and_the_rest_of_the_input() {
+    let _one_at_a_time = crate::run::real_time();
+    let dir = dir("sigint");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_arm"))
+        .args(["repl"])
+        .current_dir(&dir)
+        .env("NO_COLOR", "1")
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the arm binary runs");
+    let mut stdin = child.stdin.take().expect("stdin");
+    stdin
+        .write_all(b"moveJ j(60, 20, 0, 0, 0, 0) in 20s\nmoveJ j(-60, 20, 0, 0, 0, 0)\nwhere\n")
+        .expect("the input is written");
+    drop(stdin);
+    std::thread::sleep(Duration::from_millis(1500));
+    let killed = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .expect("kill runs");
+    assert!(killed.success());
+    let out = child.wait_with_output().expect("arm repl ends");
+    let printed = text(&out);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(code(&out), 1, "{printed}\n{stderr}");
+    assert!(printed.contains("stopped (Ctrl-C)"), "{printed}");
+    assert!(
+        stderr.contains("the rest of the input is not run"),
+        "{stderr}"
+    );
+    assert!(!printed.contains("done in"), "{printed}");
+    assert!(wheres(&printed).is_empty(), "{printed}");
 }

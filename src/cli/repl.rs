@@ -88,19 +88,13 @@ pub(crate) fn run(args: &ReplArgs) -> Result<(), Failure> {
         Clock::wall()
     };
     let interrupt = Arc::new(AtomicBool::new(false));
-    let moving = Arc::new(AtomicBool::new(false));
     {
-        let (interrupt, moving) = (Arc::clone(&interrupt), Arc::clone(&moving));
-        // Ctrl-C while the arm moves stops it (the streamer sends stop) and the prompt comes
-        // back; at a terminal's prompt the editor takes Ctrl-C itself. Otherwise (piped input,
-        // SIGTERM) the session ends: the drives are off whenever nothing moves.
-        let _ = ctrlc::set_handler(move || {
-            if moving.load(Ordering::SeqCst) {
-                interrupt.store(true, Ordering::SeqCst);
-            } else {
-                std::process::exit(130);
-            }
-        });
+        let interrupt = Arc::clone(&interrupt);
+        // Ctrl-C (SIGINT, and SIGTERM, SIGHUP) while the arm moves stops it (the streamer sends
+        // stop) and the prompt comes back; while an input is checked, its motion does not
+        // start. At a terminal's prompt the editor takes Ctrl-C itself; piped input stops
+        // being read after it.
+        let _ = ctrlc::set_handler(move || interrupt.store(true, Ordering::SeqCst));
     }
     let place = match &args.port {
         Some(path) => Place::Port {
@@ -129,9 +123,7 @@ pub(crate) fn run(args: &ReplArgs) -> Result<(), Failure> {
         style,
         terminal,
     };
-    let mut repl = match Repl::new(
-        &robot, &loader, session, arm, clock, interrupt, moving, options,
-    ) {
+    let mut repl = match Repl::new(&robot, &loader, session, arm, clock, interrupt, options) {
         Ok(repl) => repl,
         Err(why) => {
             eprintln!("error: {why}");
@@ -176,12 +168,20 @@ fn piped(repl: &mut Repl<'_>) -> usize {
         if !complete(&input) {
             continue;
         }
+        if repl.interrupted() {
+            eprintln!("interrupted: the rest of the input is not run");
+            return failed + 1;
+        }
         let done = repl.execute(input.trim_end());
         input.clear();
         match done {
             Done::Ok => {}
             Done::Failed => failed += 1,
             Done::Quit => return failed,
+        }
+        if repl.interrupted() {
+            eprintln!("interrupted: the rest of the input is not run");
+            return failed.max(1);
         }
     }
     if !input.trim().is_empty() {

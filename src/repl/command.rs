@@ -69,6 +69,8 @@ pub enum Command {
         /// Whether it is an angle.
         angular: bool,
     },
+    /// `step` or `jog speed` alone: the settings of jogs.
+    JogSettings,
     /// `where`.
     Where,
     /// `teach NAME`.
@@ -103,8 +105,11 @@ pub const JOG_AXES: &[&str] = &[
 /// The line as a REPL command; `None` when it is statements of the language (anything whose
 /// first word is not a command word); an error in words for a command used wrongly.
 pub fn parse(line: &str, robot: &Robot) -> Option<Result<Command, String>> {
+    // A command may end in a comment, as a statement may.
+    let line = line.split('#').next().unwrap_or("");
     let words: Vec<&str> = line.split_whitespace().collect();
     let (&first, rest) = words.split_first()?;
+    let path = || path_argument(line, first);
     let command = match first {
         "jog" => jog(rest, robot),
         "step" => step(rest, robot),
@@ -113,11 +118,11 @@ pub fn parse(line: &str, robot: &Robot) -> Option<Result<Command, String>> {
         "stop" => none(rest, Command::Stop, "stop"),
         "quit" | "exit" => none(rest, Command::Quit, first),
         "teach" => one(rest, "teach NAME").map(|n| Command::Teach(n.to_string())),
-        "save" => one(rest, "save FILE.arm").map(|f| Command::Save(f.to_string())),
-        "load" => one(rest, "load FILE.arm").map(|f| Command::Load(f.to_string())),
-        "run" => one(rest, "run FILE.arm").map(|f| Command::Run(f.to_string())),
+        "save" => path().map(Command::Save),
+        "load" => path().map(Command::Load),
+        "run" => path().map(Command::Run),
         "help" => match rest {
-            [] => Ok(Command::Help(None)),
+            [] | ["help"] => Ok(Command::Help(None)),
             [topic] => Ok(Command::Help(Some((*topic).to_string()))),
             _ => Err("write `help` or `help TOPIC` (one word)".to_string()),
         },
@@ -131,6 +136,23 @@ fn none(rest: &[&str], command: Command, word: &str) -> Result<Command, String> 
         Ok(command)
     } else {
         Err(format!("`{word}` takes nothing after it"))
+    }
+}
+
+/// The file after `save`, `load` or `run`: one word, or a name in double quotes (which may
+/// hold spaces).
+fn path_argument(line: &str, command: &str) -> Result<String, String> {
+    let rest = line.trim_start().strip_prefix(command).unwrap_or("").trim();
+    let usage = || format!("write `{command} FILE.arm` (a name with spaces in double quotes)");
+    if let Some(quoted) = rest.strip_prefix('"') {
+        return match quoted.split_once('"') {
+            Some((name, "")) if !name.is_empty() => Ok(name.to_string()),
+            _ => Err(usage()),
+        };
+    }
+    match rest.split_whitespace().collect::<Vec<_>>()[..] {
+        [one] => Ok(one.to_string()),
+        _ => Err(usage()),
     }
 }
 
@@ -157,8 +179,9 @@ fn jog(rest: &[&str], robot: &Robot) -> Result<Command, String> {
     };
     if name == "speed" && !tool {
         return match amount.map(|a| crate::lang::evaluate(a, robot)) {
-            Some(Ok(Value::Ratio(r))) if r > 0.0 && r <= 1.0 => Ok(Command::JogSpeed(r)),
-            Some(Ok(Value::Ratio(_))) => Err("the jog speed is above 0% and at most 100%".into()),
+            None => Ok(Command::JogSettings),
+            Some(Ok(Value::Ratio(r))) if (0.001..=1.0).contains(&r) => Ok(Command::JogSpeed(r)),
+            Some(Ok(Value::Ratio(_))) => Err("the jog speed is 0.1% to 100%".into()),
             _ => Err("write `jog speed 20%`: a share of the arm's limits".to_string()),
         };
     }
@@ -203,8 +226,11 @@ fn quantity(text: &str, angular: bool, robot: &Robot) -> Result<f64, String> {
     } else {
         ("mm", Dim::LENGTH)
     };
-    // The language has no unary plus; `+5` is how a jog forward is written.
+    // The language has no unary plus; `+5` is how a jog forward is written. One sign only.
     let written = text.strip_prefix('+').unwrap_or(text);
+    if written.starts_with(['+', '-']) && written[1..].starts_with(['+', '-']) {
+        return Err(format!("`{text}`: write one sign, e.g. +5 or -5"));
+    }
     let value = match crate::lang::evaluate(written, robot) {
         Ok(Value::Number(v)) if angular => Ok(v.to_radians()),
         Ok(Value::Number(v)) => Ok(v),
@@ -216,19 +242,34 @@ fn quantity(text: &str, angular: bool, robot: &Robot) -> Result<f64, String> {
         )),
         Err(why) => Err(format!("`{text}`: {why}")),
     }?;
-    if value.is_finite() {
-        Ok(value)
+    // A jog is a small step: at most a full turn, or the arm's whole reach.
+    let (most, shown) = if angular {
+        (std::f64::consts::TAU, "360deg".to_string())
     } else {
+        (
+            2.0 * robot.span(),
+            format!("{}mm", (2.0 * robot.span()).round()),
+        )
+    };
+    if !value.is_finite() {
         Err(format!(
             "`{text}` is not a finite amount (write e.g. +5 or -2{unit})"
         ))
+    } else if value.abs() > most {
+        Err(format!(
+            "`{text}` is more than a jog: at most {shown} either way"
+        ))
+    } else {
+        Ok(value)
     }
 }
 
 fn step(rest: &[&str], robot: &Robot) -> Result<Command, String> {
     let usage = "write `step 1mm` (the step of x, y, z) or `step 2deg` (of joints and rotations)";
-    let [text] = rest else {
-        return Err(usage.to_string());
+    let text = match rest {
+        [] => return Ok(Command::JogSettings),
+        [text] => text,
+        _ => return Err(usage.to_string()),
     };
     match crate::lang::evaluate(text, robot) {
         Ok(Value::Quantity(v, d)) if (d == Dim::LENGTH || d == Dim::ANGLE) && v > 0.0 => {
@@ -366,6 +407,11 @@ mod tests {
             "jog x 1 2",
             "jog tool j1 5",
             "jog x \"a\"",
+            "jog x 1e300",
+            "jog j1 361",
+            "jog x --5",
+            "jog x +-5",
+            "jog speed 0.01%",
         ] {
             let found = p(bad);
             assert!(matches!(found, Some(Err(_))), "{bad}: {found:?}");
@@ -397,6 +443,22 @@ mod tests {
         assert_eq!(p("teach A"), Some(Ok(Command::Teach("A".into()))));
         assert!(matches!(p("teach"), Some(Err(_))));
         assert_eq!(p("save out.arm"), Some(Ok(Command::Save("out.arm".into()))));
+        assert_eq!(
+            p("save \"my points.arm\""),
+            Some(Ok(Command::Save("my points.arm".into())))
+        );
+        assert!(matches!(p("save \"open"), Some(Err(_))));
+        assert!(matches!(p("save a b"), Some(Err(_))));
+        assert!(matches!(p("load"), Some(Err(_))));
+        // A trailing comment, as statements take one.
+        assert_eq!(p("where # now"), Some(Ok(Command::Where)));
+        assert_eq!(
+            p("teach A # the first"),
+            Some(Ok(Command::Teach("A".into())))
+        );
+        assert_eq!(p("step"), Some(Ok(Command::JogSettings)));
+        assert_eq!(p("jog speed"), Some(Ok(Command::JogSettings)));
+        assert_eq!(p("help help"), Some(Ok(Command::Help(None))));
         assert_eq!(p("  where  "), Some(Ok(Command::Where)));
         assert!(matches!(p("where now"), Some(Err(_))));
         assert_eq!(p("help jog"), Some(Ok(Command::Help(Some("jog".into())))));

@@ -97,6 +97,7 @@ impl Completer for ArmHelper {
                 .iter()
                 .map(|(c, _)| *c)
                 .chain(["where", "points", "stop", "statements", "keys"])
+                .filter(|t| *t != "help")
                 .collect(),
             (Some("jog" | "step" | "where" | "points" | "stop" | "quit" | "exit" | "teach"), _) => {
                 Vec::new()

@@ -28,7 +28,9 @@ const TOPICS: &[(&str, &str)] = &[
     (
         "teach",
         "teach NAME   bind the tool point's pose now to NAME: later statements can use it\n\
-         \x20            (`moveL NAME`); teaching a name again moves it. `points` lists them.",
+         \x20            (`moveL NAME`, `above(NAME, 20mm)`); teaching NAME again replaces the\n\
+         \x20            point. Where another IK branch also reaches the pose, it says which\n\
+         \x20            `conf(...)` brings the arm back as taught. `points` lists them.",
     ),
     (
         "points",
@@ -36,22 +38,28 @@ const TOPICS: &[(&str, &str)] = &[
     ),
     (
         "save",
-        "save FILE.arm   write the taught points as `let` lines (with the conf(...) that reaches\n\
-         \x20               each as taught, where another branch also could) that `arm check`\n\
-         \x20               accepts and `import` or `load` bring back",
+        "save FILE.arm   write the taught points as `let` lines that `arm check` accepts and\n\
+         \x20               `import` or `load` bring back (a comment gives the conf(...) that\n\
+         \x20               reaches a point as taught, where another branch also could). It\n\
+         \x20               writes over no other file than one of points it wrote or loaded;\n\
+         \x20               loaded points are saved again with the new ones.",
     ),
     (
         "load",
-        "load FILE.arm   bring in a script's names, procedures and scene; its motions do not run",
+        "load FILE.arm   bring in a script's names, procedures and scene; its motions, waits and\n\
+         \x20               settings do not run. A file is loaded once per session.",
     ),
     (
         "run",
         "run FILE.arm   check the script from where the arm is now, then run it, and on the\n\
-         \x20              simulator check its `expect`s on where the blocks end",
+         \x20              simulator check its `expect`s on where the blocks end. The script\n\
+         \x20              sees its own names and imports, not the session's (`save` taught\n\
+         \x20              points and `import` them); it declares no blocks, or the session's.",
     ),
     (
         "stop",
-        "stop   stop any motion and switch the drives off. Ctrl-C during a motion stops it too.",
+        "stop   stop any motion and switch the drives off (the next motion switches them on\n\
+         \x20      again). Ctrl-C during a motion stops it too.",
     ),
     (
         "statements",
@@ -59,7 +67,9 @@ const TOPICS: &[(&str, &str)] = &[
          via, fly, suction on/off, wait, log, let, proc, a call, repeat and for (a `{` goes on\n\
          over the next lines until it is closed), settings (speed, accel, jerk, tool) and the\n\
          scene (table, obstacle, block). Each is checked and planned first; an error is shown\n\
-         as `arm check` shows it, and nothing moves. See docs/language.md.",
+         as `arm check` shows it, and nothing moves. Each input runs on its own: motions that\n\
+         `fly` into each other go in one input. `top(b)` is where block b is now. An\n\
+         expression alone (`top(b)`, `A`) prints its value. See docs/language.md.",
     ),
     (
         "keys",
@@ -82,7 +92,7 @@ pub fn help(topic: Option<&str>) -> Result<String, String> {
              \x20 save FILE.arm       write the taught points as a script\n\
              \x20 load FILE.arm       bring in a script's names, procedures and scene\n\
              \x20 run FILE.arm        run a script from where the arm is\n\
-             \x20 stop                stop, drives off;  quit (or Ctrl-D): end the session\n\
+             \x20 stop                stop, drives off;  quit, exit or Ctrl-D: end the session\n\
              \x20 help TOPIC          more on one of: {}\n\
              Anything else is statements of the language (help statements).",
             names.join(", ")

@@ -80,9 +80,12 @@ pub struct Repl<'a> {
     scene: Scene,
     jog: JogSettings,
     taught: Vec<Taught>,
+    /// Inputs so far: `<repl N>` is the N-th.
+    inputs: usize,
+    /// The files of taught points this session wrote or loaded (`save` may write them again).
+    point_files: Vec<std::path::PathBuf>,
     clock: Clock,
     interrupt: Arc<AtomicBool>,
-    moving: Arc<AtomicBool>,
     options: Options,
 }
 
@@ -95,7 +98,7 @@ fn say(text: &str) {
 
 impl<'a> Repl<'a> {
     /// A REPL on `arm`, its session elaborated by `session` (with a script already loaded, if
-    /// one was). `interrupt` is set by Ctrl-C while `moving` is.
+    /// one was). `interrupt` is set by Ctrl-C.
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         robot: &'a Robot,
@@ -104,12 +107,11 @@ impl<'a> Repl<'a> {
         arm: Arm,
         clock: Clock,
         interrupt: Arc<AtomicBool>,
-        moving: Arc<AtomicBool>,
         options: Options,
     ) -> Result<Repl<'a>, String> {
         let scene = session.scene().clone();
         let state = match &arm.connection {
-            Some(c) => c.state(&scene, robot)?,
+            Some(c) => session_state(c, &scene, robot)?,
             None => ArmState::new(&scene, Joints::zeros()),
         };
         Ok(Repl {
@@ -121,9 +123,10 @@ impl<'a> Repl<'a> {
             scene,
             jog: JogSettings::default(),
             taught: Vec::new(),
+            inputs: 0,
+            point_files: Vec::new(),
             clock,
             interrupt,
-            moving,
             options,
         })
     }
@@ -143,6 +146,11 @@ impl<'a> Repl<'a> {
         self.session.names()
     }
 
+    /// Whether Ctrl-C (or SIGTERM) came during the last input: piped input stops there.
+    pub fn interrupted(&self) -> bool {
+        self.interrupt.load(Ordering::SeqCst)
+    }
+
     /// Ends the session: any motion stopped, drives off.
     pub fn close(&mut self) {
         self.arm.close();
@@ -153,24 +161,63 @@ impl<'a> Repl<'a> {
         if input.trim().is_empty() {
             return Done::Ok;
         }
-        let done = match command::parse(input, self.robot) {
+        self.inputs += 1;
+        self.session.number_next(self.inputs);
+        // A Ctrl-C from before this input is not for it.
+        self.interrupt.store(false, Ordering::SeqCst);
+        let parsed = command::parse(input, self.robot);
+        if !matches!(parsed, Some(Ok(Command::Help(_) | Command::Quit))) {
+            self.reconnect();
+        }
+        match parsed {
             Some(Err(why)) => {
                 say(&format!("error: {why}"));
                 Done::Failed
             }
             Some(Ok(command)) => self.command(command, input),
             None => self.statements(input),
+        }
+    }
+
+    /// After a lost link: opens a session again and takes the arm's state from it (it may
+    /// have moved meanwhile, by hand or on its own), before anything is planned.
+    fn reconnect(&mut self) {
+        if self.arm.connection.is_some() {
+            return;
+        }
+        let name = self.arm.name.clone();
+        let state = match self.arm.open_parts(&self.clock, &self.interrupt) {
+            Ok((connection, _)) => session_state(connection, &self.scene, self.robot),
+            Err(failure) => {
+                say(&format!(
+                    "warning: no session with {name}: {}; `where` shows where the arm was last \
+                     seen, and motions are refused until it answers",
+                    failure.describe()
+                ));
+                return;
+            }
         };
-        // A Ctrl-C that came after the motion it stopped must not stop the next one.
-        self.interrupt.store(false, Ordering::SeqCst);
-        done
+        match state {
+            Ok(mut state) => {
+                state.tool = self.state.tool;
+                if !self.arm.simulated() {
+                    // An arm does not say where the blocks are: they are where they were.
+                    state.world = self.state.world.clone();
+                }
+                self.state = state;
+                say(&format!(
+                    "a session with {name} is open again; the arm is at {}",
+                    save::joints_text(&self.state.joints)
+                ));
+            }
+            Err(why) => say(&format!("warning: {why}")),
+        }
     }
 
     fn command(&mut self, command: Command, input: &str) -> Done {
         match command {
             Command::Jog(jog) => {
                 let span = self.session.command(input);
-                self.sync_scene();
                 let mut mission = jog::mission(
                     jog,
                     &self.jog,
@@ -182,7 +229,18 @@ impl<'a> Repl<'a> {
                 );
                 mission.scene.expects.clear();
                 let start = self.state.clone();
-                self.perform_in_session(&mission, &start)
+                let (_, singular) = self.robot.branch_of(&self.state.joints);
+                let done = self.perform_in_session(&mission, &start);
+                let cartesian = !matches!(jog.axis, command::Axis::Joint(_));
+                let unmoved = self.state.joints == start.joints;
+                if done == Done::Failed && cartesian && unmoved && singular.any() {
+                    say(
+                        "note: the arm is at a singular pose (`where` says which), where straight \
+                         moves in some directions are not possible: bend it with a joint jog \
+                         first (`jog j3 +30` bends the elbow), or `moveJ` to a pose",
+                    );
+                }
+                done
             }
             Command::JogSpeed(r) => {
                 self.jog.speed = r;
@@ -197,6 +255,15 @@ impl<'a> Repl<'a> {
                     self.jog.length_step = value;
                     say(&format!("step {}mm", short(value)));
                 }
+                Done::Ok
+            }
+            Command::JogSettings => {
+                say(&format!(
+                    "jogs move at {}% of the limits, in steps of {}mm and {}deg",
+                    short(self.jog.speed * 100.0),
+                    short(self.jog.length_step),
+                    short(self.jog.angle_step.to_degrees())
+                ));
                 Done::Ok
             }
             Command::Where => {
@@ -241,13 +308,30 @@ impl<'a> Repl<'a> {
     /// Statements of the language, elaborated in the session and run from where the arm is.
     fn statements(&mut self, text: &str) -> Done {
         let entered = self.session.enter(text);
-        self.show(&entered.diagnostics, self.session.sources());
         if entered.diagnostics.has_errors() {
+            // Not statements, but an expression (`top(b)`, `A`): its value.
+            if let Some(value) = self.session.value_of(text.trim()) {
+                say(&value_text(&value));
+                return Done::Ok;
+            }
+            self.show(&entered.diagnostics, self.session.sources());
+            let commands_inside = text.lines().skip(1).any(|line| {
+                (line.split_whitespace().next()).is_some_and(|w| command::COMMANDS.contains(&w))
+            });
+            if commands_inside {
+                say(
+                    "note: the REPL's commands (`jog`, `where`, `teach`, ...) are not statements \
+                     of the language: type them on a line of their own, outside `{ ... }`",
+                );
+            }
             say("nothing moved");
             return Done::Failed;
         }
+        self.show(&entered.diagnostics, self.session.sources());
         let expects_before = self.scene.expects.len();
-        self.sync_scene();
+        if !self.accept_scene() {
+            return Done::Failed;
+        }
         // An `expect` typed at the prompt is asked of the world as it is now.
         let mut done = Done::Ok;
         for e in self.scene.expects.iter().skip(expects_before) {
@@ -293,11 +377,23 @@ impl<'a> Repl<'a> {
         let outcome = pipeline::run(mission, self.robot, start);
         let shown = sources.unwrap_or_else(|| self.session.sources());
         self.show(&outcome.diagnostics, shown);
+        let fly_at_end = (outcome.diagnostics.iter())
+            .any(|d| d.code == crate::diagnostic::Code::Fly && d.message.contains("last motion"));
+        if fly_at_end && sources.is_none() {
+            say(
+                "note: at the prompt each input runs on its own: type the motions that fly into \
+                 each other in one input, e.g. `repeat 1 {` on a line, the motions, then `}`",
+            );
+        }
         if !outcome.ok() {
             say("nothing moved");
             return None;
         }
         let trajectory = outcome.trajectory.as_ref()?;
+        if self.interrupt.load(Ordering::SeqCst) {
+            say("interrupted (Ctrl-C) before the motion: nothing moved");
+            return None;
+        }
         let setpoints = {
             let (connection, _) = match self.arm.open_parts(&self.clock, &self.interrupt) {
                 Ok(parts) => parts,
@@ -324,8 +420,6 @@ impl<'a> Repl<'a> {
             self.options.terminal && std::io::IsTerminal::is_terminal(&std::io::stderr()),
         );
         let mut logged = 0;
-        self.interrupt.store(false, Ordering::SeqCst);
-        self.moving.store(true, Ordering::SeqCst);
         let streamed = match self.arm.open_parts(&self.clock, &self.interrupt) {
             Ok((connection, port)) => connection.stream(
                 setpoints,
@@ -353,7 +447,6 @@ impl<'a> Repl<'a> {
             ),
             Err(failure) => Streamed::failed(failure),
         };
-        self.moving.store(false, Ordering::SeqCst);
         bar.finish();
         streamed
     }
@@ -378,7 +471,10 @@ impl<'a> Repl<'a> {
             suction = feedback.suction;
             if !link_lost {
                 let _ = connection.rest(port);
-                if let Some(blocks) = connection.read_world(port, &self.clock) {
+                let read = connection.read_world(port, &self.clock);
+                // The session's world is its scene's blocks: a simulator's own, undeclared
+                // ones are not taken in (`place_blocks` would take them into an empty world).
+                if let Some(blocks) = read.filter(|_| !world.blocks.is_empty()) {
                     let blocks = blocks.to_vec();
                     let flange = self
                         .robot
@@ -404,10 +500,20 @@ impl<'a> Repl<'a> {
         }
         self.state.joints = joints;
         self.state.suction = suction;
-        for (mine, now) in self.state.world.blocks.iter_mut().zip(&world.blocks) {
+        for (i, (mine, now)) in (self.state.world.blocks.iter_mut())
+            .zip(&world.blocks)
+            .enumerate()
+        {
             mine.pose = now.pose;
+            // What later inputs compute from a block (`top(b)`) is where it is now.
+            self.session.place_block(i, now.pose);
+            if let Some(declared) = self.scene.blocks.get_mut(i) {
+                declared.pose = now.pose;
+            }
         }
-        self.state.world.held = world.held;
+        self.state.world.held = (world.held)
+            .filter(|h| h.block < self.state.world.blocks.len())
+            .filter(|_| world.blocks.len() == self.state.world.blocks.len());
         match &failure {
             None => {
                 let t = streamed.duration.as_secs_f64();
@@ -428,51 +534,62 @@ impl<'a> Repl<'a> {
 
     /// When the session's scene changed (a `block`, `obstacle` or `table` typed or loaded),
     /// the world follows: blocks keep where they are, new ones stand where declared; the
-    /// built-in simulator starts again with them (at the arm's joints) when blocks came.
-    fn sync_scene(&mut self) {
+    /// built-in simulator starts again with them (at the arm's joints) when blocks came. New
+    /// blocks the built-in simulator cannot take now (the suction is on) are refused, in
+    /// words, before anything changes: the caller takes the input back.
+    fn sync_scene(&mut self) -> Result<(), String> {
         let scene = self.session.scene().clone();
         if scene == self.scene {
-            return;
+            return Ok(());
+        }
+        let blocks_came = scene.blocks.len() != self.scene.blocks.len();
+        let busy = self.state.world.held.is_some() || self.state.suction;
+        if blocks_came && self.arm.builtin() && busy {
+            return Err(
+                "the built-in simulator starts again to take new blocks, which it does with the \
+                 suction off: switch it off (`suction off`, with the held block put down), then \
+                 declare them"
+                    .to_string(),
+            );
         }
         let mut world = World::new(&scene);
         for (new, old) in world.blocks.iter_mut().zip(&self.state.world.blocks) {
             new.pose = old.pose;
         }
         world.held = self.state.world.held;
-        let blocks_came = scene.blocks.len() != self.scene.blocks.len();
         self.state.world = world;
         self.scene = scene;
         if !blocks_came {
-            return;
+            return Ok(());
         }
         if !self.arm.builtin() {
             say(
                 "note: an arm does not report its blocks, and a simulator on --port keeps its \
                  own: the blocks are where the scene declares them",
             );
-            return;
+            return Ok(());
         }
-        if self.state.world.held.is_some() || self.state.suction {
-            say(
-                "warning: the built-in simulator takes the new blocks when the suction is off; \
-                 switch it off, then declare them",
-            );
-            return;
-        }
-        let mut sim_scene = self.scene.clone();
-        for (b, w) in sim_scene.blocks.iter_mut().zip(&self.state.world.blocks) {
-            b.pose = w.pose;
-        }
+        let sim_scene = self.scene.clone();
         let joints = self.state.joints;
-        match self
-            .arm
+        self.arm
             .restart_builtin(self.robot, &sim_scene, joints, &self.clock, &self.interrupt)
-        {
-            Ok(()) => say(&format!(
-                "{} started again with the new blocks",
-                self.arm.name
-            )),
-            Err(e) => say(&format!("error: cannot start {} again: {}", e.what, e.why)),
+            .map_err(|e| format!("cannot start {} again: {}", e.what, e.why))?;
+        say(&format!(
+            "{} started again with the new blocks",
+            self.arm.name
+        ));
+        Ok(())
+    }
+
+    /// [`Repl::sync_scene`] after an accepted input: one it refuses is taken back.
+    fn accept_scene(&mut self) -> bool {
+        match self.sync_scene() {
+            Ok(()) => true,
+            Err(why) => {
+                self.session.take_back();
+                say(&format!("error: {why}; the input is taken back"));
+                false
+            }
         }
     }
 
@@ -496,7 +613,17 @@ impl<'a> Repl<'a> {
             Some(old) => *old = taught,
             None => self.taught.push(taught),
         }
-        say(&format!("{name} = {}", save::pose_text(&pose)));
+        let also = (self.robot.clone().with_tool(tool).ik(&pose))
+            .is_ok_and(|all| all.iter().any(|s| s.branch != branch));
+        let note = if also {
+            format!(
+                " (another branch reaches it too: `moveJ {name} {}` comes back to it as taught)",
+                save::conf(branch)
+            )
+        } else {
+            String::new()
+        };
+        say(&format!("{name} = {}{note}", save::pose_text(&pose)));
         Done::Ok
     }
 
@@ -505,9 +632,26 @@ impl<'a> Repl<'a> {
             say("error: no points taught yet: `teach NAME` names the pose the arm is at");
             return Done::Failed;
         }
+        let target = std::path::Path::new(path);
+        let known = std::fs::canonicalize(target).is_ok_and(|c| self.point_files.contains(&c));
+        if !known {
+            if let Ok(old) = std::fs::read_to_string(target) {
+                let why = if save::notes(&old).is_some() {
+                    "holds points this session did not load: `load` it first to keep them, or \
+                     save to another name"
+                } else {
+                    "exists and is not a file of taught points: save to another name"
+                };
+                say(&format!("error: {path} {why}"));
+                return Done::Failed;
+            }
+        }
         let text = save::script(&self.taught, self.robot);
-        match std::fs::write(path, text) {
+        match std::fs::write(target, text) {
             Ok(()) => {
+                if let Ok(c) = std::fs::canonicalize(target) {
+                    self.point_files.push(c);
+                }
                 let n = self.taught.len();
                 say(&format!(
                     "saved {n} point{} to {path}",
@@ -539,6 +683,9 @@ impl<'a> Repl<'a> {
         let new: Vec<String> = (self.session.names().into_iter())
             .filter(|n| !before.contains(n))
             .collect();
+        if !self.accept_scene() {
+            return Done::Failed;
+        }
         say(&format!(
             "loaded {path}: {}",
             if new.is_empty() {
@@ -547,8 +694,58 @@ impl<'a> Repl<'a> {
                 new.join(", ")
             }
         ));
-        self.sync_scene();
+        self.adopt_points(path, &new);
         Done::Ok
+    }
+
+    /// After `load` of a file `save` wrote: its points count as taught (listed, saved again,
+    /// taught again), each on the branch its comment names or the one nearest the arm.
+    fn adopt_points(&mut self, path: &str, new: &[String]) {
+        let Some(notes) = std::fs::read_to_string(path)
+            .ok()
+            .and_then(|t| save::notes(&t))
+        else {
+            return;
+        };
+        if let Ok(c) = std::fs::canonicalize(path) {
+            self.point_files.push(c);
+        }
+        let mut adopted = Vec::new();
+        for note in notes.iter().filter(|n| new.contains(&n.name)) {
+            let Some(Value::Pose(pose)) = self.session.value(&note.name) else {
+                continue;
+            };
+            let tool = match note
+                .tool
+                .as_deref()
+                .map(|t| crate::lang::evaluate(t, self.robot))
+            {
+                Some(Ok(Value::Pose(tool))) => tool,
+                _ => nalgebra::Isometry3::identity(),
+            };
+            let tooled = self.robot.clone().with_tool(tool);
+            let Ok(solutions) = tooled.ik(&pose) else {
+                continue;
+            };
+            let on_branch =
+                |s: &&crate::robot::IkSolution| note.branch.is_none_or(|b| s.branch == b);
+            let Some(found) = solutions.iter().filter(on_branch).min_by(|a, b| {
+                let d = |q: &Joints| (q - self.state.joints).norm();
+                d(&a.joints).total_cmp(&d(&b.joints))
+            }) else {
+                continue;
+            };
+            self.taught.retain(|t| t.name != note.name);
+            self.taught.push(Taught {
+                name: note.name.clone(),
+                pose,
+                joints: found.joints,
+                branch: found.branch,
+                tool,
+            });
+            adopted.push(note.name.clone());
+        }
+        self.session.adopt_as_taught(&adopted);
     }
 
     /// `run FILE`: the script elaborated on its own, checked and run from where the arm is,
@@ -678,6 +875,31 @@ impl<'a> Repl<'a> {
             })
             .collect::<Vec<_>>()
             .join("\n")
+    }
+}
+
+/// The arm's state as the device reports it, in the session's scene: the joints and the
+/// suction, and the blocks from a simulator only when the scene declares blocks (a session
+/// knows the blocks it declares, and no others).
+fn session_state(
+    connection: &crate::exec::connection::Connection,
+    scene: &Scene,
+    robot: &Robot,
+) -> Result<ArmState, String> {
+    if scene.blocks.is_empty() {
+        let mut state = connection.state(&Scene::default(), robot)?;
+        state.world = World::new(scene);
+        return Ok(state);
+    }
+    connection.state(scene, robot)
+}
+
+/// A value as the REPL prints it: poses and joints without rounding noise.
+fn value_text(value: &Value) -> String {
+    match value {
+        Value::Pose(p) => save::pose_text(p),
+        Value::Joints(q) => save::joints_text(q),
+        other => other.to_string(),
     }
 }
 

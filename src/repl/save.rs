@@ -27,10 +27,8 @@ pub struct Taught {
 /// that another branch also reaches within the limits says, in a comment, the `conf(...)`
 /// that reaches it as taught; one taught with a `tool` setting says which.
 pub fn script(points: &[Taught], robot: &Robot) -> String {
-    let mut out = String::from(
-        "# Points taught with `arm repl`: each is the tool point's pose,\n\
-         # p(x, y, z in mm, rx, ry, rz in deg, X-Y'-Z').\n",
-    );
+    let mut out = format!("{HEADER}: each is the tool point's pose,\n");
+    out.push_str("# p(x, y, z in mm, rx, ry, rz in deg, X-Y'-Z').\n");
     for t in points {
         let mut notes = Vec::new();
         if t.tool != Isometry3::identity() {
@@ -51,6 +49,77 @@ pub fn script(points: &[Taught], robot: &Robot) -> String {
         let _ = writeln!(out, "let {} = {}{comment}", t.name, pose_text(&t.pose));
     }
     out
+}
+
+/// How a file of taught points begins: `load` knows such a file by it, and `save` writes over
+/// no other file that it did not write or load.
+pub const HEADER: &str = "# Points taught with `arm repl`";
+
+/// What the comments of a file of taught points say about each: the name, the branch it was
+/// taught on (where another also reaches it) and the `tool` it was taught with.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Note {
+    /// The point's name.
+    pub name: String,
+    /// The branch, when the comment names one.
+    pub branch: Option<Branch>,
+    /// The tool, when the comment names one (its `p(...)` text).
+    pub tool: Option<String>,
+}
+
+/// The notes of a file `script` wrote; `None` for any other file.
+pub fn notes(text: &str) -> Option<Vec<Note>> {
+    if !text.starts_with(HEADER) {
+        return None;
+    }
+    let notes = text
+        .lines()
+        .filter_map(|line| {
+            let rest = line.strip_prefix("let ")?;
+            let (name, rest) = rest.split_once(" = ")?;
+            let comment = rest.split_once('#').map_or("", |(_, c)| c);
+            let branch = comment
+                .split_once("conf(")
+                .and_then(|(_, c)| c.split_once(')'))
+                .and_then(|(labels, _)| branch_from(labels));
+            let tool = comment
+                .split_once("`tool ")
+                .and_then(|(_, t)| t.split_once('`'))
+                .map(|(t, _)| t.to_string());
+            Some(Note {
+                name: name.trim().to_string(),
+                branch,
+                tool,
+            })
+        })
+        .collect();
+    Some(notes)
+}
+
+/// `right, up, noflip` as a branch.
+fn branch_from(labels: &str) -> Option<Branch> {
+    use crate::robot::{Elbow, Shoulder, Wrist};
+    let words: Vec<&str> = labels.split(',').map(str::trim).collect();
+    let [shoulder, elbow, wrist] = words[..] else {
+        return None;
+    };
+    Some(Branch {
+        shoulder: match shoulder {
+            "left" => Shoulder::Left,
+            "right" => Shoulder::Right,
+            _ => return None,
+        },
+        elbow: match elbow {
+            "up" => Elbow::Up,
+            "down" => Elbow::Down,
+            _ => return None,
+        },
+        wrist: match wrist {
+            "noflip" => Wrist::NoFlip,
+            "flip" => Wrist::Flip,
+            _ => return None,
+        },
+    })
 }
 
 /// A pose as `p(...)` with 3 decimals, rounding noise shown as 0 (`p(250, 0, 200, 180, 0, 0)`,

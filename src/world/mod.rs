@@ -169,8 +169,9 @@ impl World {
 
     /// Moves the held block with the cup.
     pub fn carry(&mut self, tool: &Pose) {
-        if let Some(held) = self.held {
-            self.blocks[held.block].pose = tool * held.grip;
+        // A held index that names no block (set from outside) carries nothing.
+        if let Some(b) = (self.held).and_then(|h| self.blocks.get_mut(h.block).map(|b| (b, h))) {
+            b.0.pose = tool * b.1.grip;
         }
     }
 
@@ -191,7 +192,7 @@ impl World {
             Translation3::from(centre),
             UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw),
         );
-        let solid = Solid::block(&flat, &self.blocks[i].size);
+        let solid = Solid::block(&flat, &self.blocks.get(i)?.size);
         let reach = centre.z + SET_DOWN_TOLERANCE + 1e-9;
         // What is under it, or what it was pressed into from above; not what hangs over it.
         let floor = Some(self.floor).filter(|z| self.table || *z <= reach);
@@ -207,7 +208,7 @@ impl World {
             centre.z
         };
         let fall = (centre.z - support).max(0.0);
-        self.blocks[i].pose = Isometry3::from_parts(
+        self.blocks.get_mut(i)?.pose = Isometry3::from_parts(
             Translation3::new(centre.x, centre.y, support),
             flat.rotation,
         );

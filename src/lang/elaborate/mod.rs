@@ -318,57 +318,64 @@ impl<'a> Elaborator<'a> {
         let importer = self.sources.file(ctx.env.file).path.clone();
         let resolved = normalize(&importer.parent().unwrap_or(Path::new("")).join(path));
         let identity = self.loader.identity(&resolved);
-        let file = match self.identities.get(&identity).copied() {
-            Some(file) if self.loading.contains(&file) => {
-                let chain: Vec<String> = self
-                    .loading
-                    .iter()
-                    .map(|f| self.sources.file(*f).name())
-                    .chain(std::iter::once(resolved.display().to_string()))
-                    .collect();
-                let d = Diagnostic::error(Code::Import, path_span, "import cycle")
-                    .label("imports a file that is already being imported")
-                    .help(format!(
-                        "the imports form a cycle: {}; move the shared declarations into a \
+        let file =
+            match self.identities.get(&identity).copied() {
+                Some(file) if self.loading.contains(&file) => {
+                    let chain: Vec<String> = self
+                        .loading
+                        .iter()
+                        .map(|f| self.sources.file(*f).name())
+                        .chain(std::iter::once(resolved.display().to_string()))
+                        .collect();
+                    let d = Diagnostic::error(Code::Import, path_span, "import cycle")
+                        .label("imports a file that is already being imported")
+                        .help(format!(
+                            "the imports form a cycle: {}; move the shared declarations into a \
                          file that both import",
-                        chain.join(" -> ")
-                    ));
-                self.report(d);
-                return;
-            }
-            Some(file) => file,
-            None => match self.loader.load(&resolved) {
-                Ok(text) => {
-                    let file = self.add_file(resolved.clone(), &text);
-                    self.identities.insert(identity, file);
-                    self.loading.push(file);
-                    self.elaborate_file(file, mode);
-                    self.loading.pop();
-                    file
+                            chain.join(" -> ")
+                        ));
+                    self.report(d);
+                    return;
                 }
-                Err(e) => {
-                    let dir = importer
-                        .parent()
-                        .map_or_else(String::new, |p| p.display().to_string());
-                    let d = Diagnostic::error(
+                Some(file) => file,
+                None => match self.loader.load(&resolved) {
+                    Ok(text) => {
+                        let file = self.add_file(resolved.clone(), &text);
+                        self.identities.insert(identity, file);
+                        self.loading.push(file);
+                        self.elaborate_file(file, mode);
+                        self.loading.pop();
+                        file
+                    }
+                    Err(e) => {
+                        let dir = importer
+                            .parent()
+                            .map_or_else(String::new, |p| p.display().to_string());
+                        let d = Diagnostic::error(
                         Code::Import,
                         path_span,
                         format!("cannot read `{}`: {e}", resolved.display()),
                     )
                     .label("imported here")
-                    .help(format!(
-                        "import paths are relative to the importing file{}",
-                        if dir.is_empty() {
-                            String::new()
-                        } else {
-                            format!(", here `{dir}/`")
-                        }
-                    ));
-                    self.report(d);
-                    return;
-                }
-            },
-        };
+                    .help(if ctx.env.file.0 as usize == 0 && importer == Path::new("<repl>") {
+                        "paths typed at the prompt are relative to the directory the session \
+                         was started in"
+                            .to_string()
+                    } else {
+                        format!(
+                            "import paths are relative to the importing file{}",
+                            if dir.is_empty() {
+                                String::new()
+                            } else {
+                                format!(", here `{dir}/`")
+                            }
+                        )
+                    });
+                        self.report(d);
+                        return;
+                    }
+                },
+            };
         let exported: Vec<(String, scope::Entry)> = self.modules[file.0 as usize]
             .iter()
             .map(|(k, v)| (k.clone(), v.clone()))

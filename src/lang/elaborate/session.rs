@@ -43,12 +43,17 @@ pub struct Session<'a> {
     /// typed at the prompt are relative to the working directory.
     module: FileId,
     settings: Settings,
-    /// Inputs so far (for their names).
-    inputs: usize,
+    /// The number the next input's source is named with.
+    next: usize,
+    /// What the last accepted input or load changed, to take it back.
+    last: Option<Snapshot>,
 }
 
 /// What an input may change, to take back when it fails.
 struct Snapshot {
+    /// Files loaded before: those loaded since are forgotten (a file that failed is read
+    /// again next time, not taken from a cache of what failed).
+    files: usize,
     names: Frame,
     poisoned: HashSet<String>,
     scene: Scene,
@@ -65,7 +70,8 @@ impl<'a> Session<'a> {
             e,
             module,
             settings: Settings::default(),
-            inputs: 0,
+            next: 1,
+            last: None,
         }
     }
 
@@ -138,10 +144,71 @@ impl<'a> Session<'a> {
         Span::new(file, 0, text.len())
     }
 
+    /// Numbers the next input `number` (`<repl 7>`), so that the names match what the user
+    /// counts (every line typed) rather than only the inputs that make a source. Numbers only
+    /// go up.
+    pub fn number_next(&mut self, number: usize) {
+        self.next = self.next.max(number);
+    }
+
     fn next_source(&mut self, text: &str) -> FileId {
-        self.inputs += 1;
-        self.e
-            .add_file(PathBuf::from(format!("<repl {}>", self.inputs)), text)
+        let name = format!("<repl {}>", self.next);
+        self.next += 1;
+        self.e.add_file(PathBuf::from(name), text)
+    }
+
+    /// Takes back everything the last accepted input (or load) bound, defined, set or
+    /// declared: for an input the language accepts and the arm cannot take (a block declared
+    /// while one is held).
+    pub fn take_back(&mut self) {
+        if let Some(before) = self.last.take() {
+            self.restore(before);
+        }
+    }
+
+    /// Moves block `index` of the scene to `pose` (bottom-face centre), so that what later
+    /// inputs compute from it (`top(b)`) is where the block is now, not where it was declared.
+    pub fn place_block(&mut self, index: usize, pose: crate::geometry::Pose) {
+        if let Some(b) = self.e.mission.scene.blocks.get_mut(index) {
+            b.pose = pose;
+        }
+    }
+
+    /// The value of an expression in the session's scope (`top(b)`, `above(A, 5mm)`), or
+    /// `None` if it is not one that evaluates. Binds nothing, reports nothing.
+    pub fn value_of(&mut self, text: &str) -> Option<Value> {
+        // The same input as the one that did not elaborate as statements: the same name.
+        let name = format!("<repl {}>", self.next.saturating_sub(1).max(1));
+        let file = self.e.add_file(PathBuf::from(name), text);
+        let expr = syntax::parse_expr(file, text).ok()?;
+        let ctx = self.ctx();
+        let value = self.e.eval(&expr, &ctx).ok();
+        let _ = self.finish_input();
+        value.filter(|v| !matches!(v, Value::Unknown))
+    }
+
+    /// Marks the top-level names in `names` that are bound to values as taught points (as if
+    /// `teach` had bound them), so that teaching them again moves them: for the points of a
+    /// file that `save` wrote, loaded again.
+    pub fn adopt_as_taught(&mut self, names: &[String]) {
+        let module = self.module.0 as usize;
+        for name in names {
+            let Some(entry) = self.e.modules[module].get(name) else {
+                continue;
+            };
+            if !matches!(entry.item, Item::Value(_)) {
+                continue;
+            }
+            let info = Rc::new(BindingInfo {
+                name: name.clone(),
+                span: entry.info.span,
+                used: std::cell::Cell::new(true),
+                warn_unused: false,
+                what: TAUGHT,
+            });
+            let item = entry.item.clone();
+            self.e.modules[module].insert(name.clone(), Binding { info, item });
+        }
     }
 
     /// Elaborates one input: statements of the language, as a script's top level holds them.
@@ -173,6 +240,7 @@ impl<'a> Session<'a> {
                 diagnostics,
             };
         }
+        self.last = Some(before);
         Entered {
             file,
             mission: Mission {
@@ -196,6 +264,8 @@ impl<'a> Session<'a> {
         self.e.mission.instructions.clear();
         if found.has_errors() {
             self.restore(before);
+        } else {
+            self.last = Some(before);
         }
         found
     }
@@ -205,8 +275,20 @@ impl<'a> Session<'a> {
     /// keyword or a word that is not a name is refused, in words.
     pub fn bind(&mut self, name: &str, value: Value, span: Span) -> Result<(), String> {
         if !syntax::is_identifier(name) {
+            if syntax::is_identifier(&format!("{name}_")) {
+                return Err(format!(
+                    "`{name}` is a word of the language and cannot name a point: choose another \
+                     name"
+                ));
+            }
             return Err(format!(
-                "`{name}` is not a name: use letters, digits and `_`, starting with a letter"
+                "`{name}` is not a name: use letters, digits and `_`, starting with a letter or \
+                 `_`"
+            ));
+        }
+        if super::builtins::is_builtin(name) {
+            return Err(format!(
+                "`{name}` is a built-in function ({name}(...)): choose another name"
             ));
         }
         if let Some(existing) = self.top().get(name) {
@@ -266,6 +348,7 @@ impl<'a> Session<'a> {
 
     fn snapshot(&self) -> Snapshot {
         Snapshot {
+            files: self.e.sources.len(),
             names: self.top().clone(),
             poisoned: self.e.poisoned[self.module.0 as usize].clone(),
             scene: self.e.mission.scene.clone(),
@@ -275,6 +358,9 @@ impl<'a> Session<'a> {
     }
 
     fn restore(&mut self, s: Snapshot) {
+        // The files stay in the source map (diagnostics point into them), but no later import
+        // or load finds them.
+        self.e.identities.retain(|_, id| (id.0 as usize) < s.files);
         self.e.modules[self.module.0 as usize] = s.names;
         self.e.poisoned[self.module.0 as usize] = s.poisoned;
         self.e.mission.scene = s.scene;
@@ -370,7 +456,14 @@ mod tests {
         assert_eq!(codes(&e.diagnostics), vec![]);
         let refused = s.bind("B", Value::Joints(q), at);
         assert!(refused.is_err_and(|why| why.contains("already bound (a let)")));
-        assert!(s.bind("moveJ", Value::Joints(q), at).is_err());
+        assert!(
+            s.bind("moveJ", Value::Joints(q), at)
+                .is_err_and(|w| w.contains("a word of"))
+        );
+        assert!(
+            s.bind("top", Value::Joints(q), at)
+                .is_err_and(|w| w.contains("built-in"))
+        );
         assert!(s.bind("2x", Value::Joints(q), at).is_err());
         // A `let` cannot take a taught name either.
         let e = s.enter("let A = 1mm");
@@ -400,6 +493,63 @@ mod tests {
         let found = s.load("missing.arm", at);
         assert_eq!(codes(&found), vec![Code::Import]);
         assert_eq!(s.names(), vec!["A", "c", "go"]);
+    }
+
+    #[test]
+    fn a_file_that_failed_to_load_is_read_again_and_its_procedures_stay_its_own() {
+        let robot = Robot::zju1();
+        let bad = "block c at p(250, 0, 0, 0, 0, 0) size (30, 30, 30)\nlet A = 1mm\n\
+                   proc go() {\n  log \"bad\"\n}\nlet B = nowhere\n";
+        let other = "proc other() {\n  log \"other\"\n}\n";
+        let loader = MemoryLoader::new()
+            .with("bad.arm", bad)
+            .with("other.arm", other);
+        let mut s = Session::new(&robot, &loader);
+        for text in ["load bad.arm", "load other.arm", "load bad.arm"] {
+            let path = text.trim_start_matches("load ");
+            let span = s.command(text);
+            let found = s.load(path, span);
+            assert_eq!(found.has_errors(), path == "bad.arm", "{text}: {found:?}");
+        }
+        assert_eq!(s.names(), vec!["other"]);
+        assert!(s.scene().blocks.is_empty());
+        let e = s.enter("go()");
+        assert_eq!(codes(&e.diagnostics), vec![Code::Name]);
+        let e = s.enter("import \"bad.arm\"");
+        assert_eq!(codes(&e.diagnostics), vec![Code::Name]);
+        let e = s.enter("import \"bad.arm\"");
+        assert_eq!(codes(&e.diagnostics), vec![Code::Name]);
+        let e = s.enter("other()");
+        let InstructionKind::Log(text) = &e.mission.instructions[0].kind else {
+            panic!("{e:?}");
+        };
+        assert_eq!(text, "other");
+    }
+
+    #[test]
+    fn taking_back_placing_blocks_values_and_adopting() {
+        let robot = Robot::zju1();
+        let loader = MemoryLoader::new();
+        let mut s = Session::new(&robot, &loader);
+        let e = s.enter("block c at p(250, 0, 0, 0, 0, 0) size (30, 30, 30)\nlet A = 2mm");
+        assert_eq!(codes(&e.diagnostics), vec![]);
+        let e = s.enter("let B = 3mm");
+        assert_eq!(codes(&e.diagnostics), vec![]);
+        s.take_back();
+        assert_eq!(s.names(), vec!["A", "c"]);
+        // `top(c)` follows the block where it is put.
+        s.place_block(0, crate::geometry::Pose::translation(300.0, 10.0, 0.0));
+        let Some(Value::Pose(top)) = s.value_of("top(c)") else {
+            panic!("no value");
+        };
+        assert!((top.translation.vector - nalgebra::Vector3::new(300.0, 10.0, 30.0)).norm() < 1e-9);
+        assert_eq!(s.value_of("moveJ A"), None);
+        assert_eq!(s.value_of("nowhere"), None);
+        // A `let` adopted as taught can be taught again.
+        let at = s.command("teach A");
+        assert!(s.bind("A", Value::Number(1.0), at).is_err());
+        s.adopt_as_taught(&["A".to_string()]);
+        assert_eq!(s.bind("A", Value::Number(1.0), at), Ok(()));
     }
 
     #[test]
