@@ -228,7 +228,7 @@ fn quantity(text: &str, angular: bool, robot: &Robot) -> Result<f64, String> {
     };
     // The language has no unary plus; `+5` is how a jog forward is written. One sign only.
     let written = text.strip_prefix('+').unwrap_or(text);
-    if written.starts_with(['+', '-']) && written[1..].starts_with(['+', '-']) {
+    if text.chars().take_while(|c| matches!(c, '+' | '-')).count() > 1 {
         return Err(format!("`{text}`: write one sign, e.g. +5 or -5"));
     }
     let value = match crate::lang::evaluate(written, robot) {
