@@ -23,25 +23,9 @@ fn dir(name: &str) -> PathBuf {
 
 /// `arm repl ARGS` in `cwd` with `input` piped to it, on simulated time.
 fn repl(cwd: &Path, args: &[&str], input: &str) -> Output {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_arm"))
-        .arg("repl")
-        .arg("--fast")
-        .args(args)
-        .current_dir(cwd)
-        .env("NO_COLOR", "1")
-        .env("XDG_DATA_HOME", cwd.join("data"))
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("the arm binary runs");
-    child
-        .stdin
-        .take()
-        .expect("stdin")
-        .write_all(input.as_bytes())
-        .expect("the input is written");
-    child.wait_with_output().expect("arm repl ends")
+    let mut all = vec!["--fast"];
+    all.extend_from_slice(args);
+    repl_on_port(cwd, &all, input)
 }
 
 fn text(output: &Output) -> String {
@@ -424,13 +408,15 @@ fn under_a_terminal_completion_ctrl_c_and_ctrl_d_work_and_history_is_kept() {
     assert!(history.contains("where"), "{history}");
 }
 
-/// `arm repl ARGS` on the wall clock (for `--port`), `input` piped.
+/// `arm repl ARGS` in `cwd` with `input` piped to it (on the wall clock unless ARGS say
+/// `--fast`), its history under `cwd`.
 fn repl_on_port(cwd: &Path, args: &[&str], input: &str) -> Output {
     let mut child = Command::new(env!("CARGO_BIN_EXE_arm"))
         .arg("repl")
         .args(args)
         .current_dir(cwd)
         .env("NO_COLOR", "1")
+        .env("XDG_DATA_HOME", cwd.join("data"))
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())

@@ -140,6 +140,14 @@ impl Streamed {
     pub fn failed(failure: Failure) -> Streamed {
         Streamed {
             failure: Some((failure, None)),
+            ..Streamed::nothing()
+        }
+    }
+
+    /// Nothing streamed yet.
+    fn nothing() -> Streamed {
+        Streamed {
+            failure: None,
             applied: Vec::new(),
             sent: 0,
             max_following_error: 0.0,
@@ -237,18 +245,7 @@ impl<'a> Streamer<'a> {
             streaming: false,
             last_heard: Duration::ZERO,
             last_sent: Duration::ZERO,
-            result: Streamed {
-                failure: None,
-                applied: Vec::new(),
-                sent: 0,
-                max_following_error: 0.0,
-                min_queue: None,
-                send_lateness: Vec::new(),
-                last_feedback: None,
-                duration: Duration::ZERO,
-                found_at: None,
-                halt_confirmed: None,
-            },
+            result: Streamed::nothing(),
         }
     }
 
