@@ -689,7 +689,7 @@ impl<'a> Repl<'a> {
         say(&format!(
             "loaded {path}: {}",
             if new.is_empty() {
-                "no new names".to_string()
+                "no new names (a file is loaded once per session)".to_string()
             } else {
                 new.join(", ")
             }

@@ -234,6 +234,8 @@ struct Elaborator<'a> {
     fly_pending: Option<Span>,
     /// Statements elaborated so far, against [`MAX_WORK`].
     work: usize,
+    /// Elaborating for a REPL [`Session`]: a table declared again at the same height is taken.
+    session: bool,
 }
 
 impl<'a> Elaborator<'a> {
@@ -254,6 +256,7 @@ impl<'a> Elaborator<'a> {
             too_large: false,
             fly_pending: None,
             work: 0,
+            session: false,
         }
     }
 

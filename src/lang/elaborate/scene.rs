@@ -23,7 +23,12 @@ impl Elaborator<'_> {
         if self.within_scene(height, z.span, ctx).is_err() {
             return;
         }
-        if let Some((_, first)) = self.mission.scene.table {
+        if let Some((at, first)) = self.mission.scene.table {
+            // In a REPL session, scripts loaded one after the other may each declare the same
+            // table: the same height again changes nothing.
+            if self.session && (at - height).abs() < 1e-9 {
+                return;
+            }
             let d = Diagnostic::error(Code::Scene, span, "the table is declared twice")
                 .label("again")
                 .with_secondary(first, "first here")

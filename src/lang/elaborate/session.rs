@@ -65,6 +65,7 @@ impl<'a> Session<'a> {
     /// A session with nothing bound; imports and loads are read through `loader`.
     pub fn new(robot: &'a Robot, loader: &'a dyn Loader) -> Session<'a> {
         let mut e = Elaborator::new(robot, loader);
+        e.session = true;
         let module = e.add_file(PathBuf::from("<repl>"), "");
         Session {
             e,
@@ -488,6 +489,17 @@ mod tests {
         let e = s.enter("go()");
         assert_eq!(e.mission.instructions.len(), 1);
         assert_eq!(e.mission.scene.blocks.len(), 1);
+        // Another script with the same table loads; one with another table does not.
+        let loader2 = MemoryLoader::new()
+            .with("same.arm", "table z 0mm\nlet S = 1mm\n")
+            .with("other.arm", "table z 10mm\n");
+        let mut s2 = Session::new(&robot, &loader2);
+        let e = s2.enter("table z 0mm");
+        assert_eq!(codes(&e.diagnostics), vec![]);
+        let at = s2.command("load same.arm");
+        assert_eq!(codes(&s2.load("same.arm", at)), vec![]);
+        let at = s2.command("load other.arm");
+        assert_eq!(codes(&s2.load("other.arm", at)), vec![Code::Scene]);
         // A file that cannot be read is an error at the path typed, and brings in nothing.
         let at = s.command("load missing.arm");
         let found = s.load("missing.arm", at);
