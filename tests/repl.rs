@@ -642,6 +642,9 @@ moveJ nowhere
     );
     // Inputs are numbered as typed: the 17th is the unknown name.
     assert!(printed.contains("[<repl 17>:1:7]"), "{printed}");
+    // Given to `arm repl`, a file of points comes back as taught points.
+    let out = repl(&dir, &["points.arm"], "points\n");
+    assert!(text(&out).contains("P = p(250, 100, 60,"), "{}", text(&out));
     // The taught point, loaded in a new session, is taught again and saved with a new one.
     let input = "\
 load points.arm

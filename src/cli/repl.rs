@@ -130,6 +130,9 @@ pub(crate) fn run(args: &ReplArgs) -> Result<(), Failure> {
             return Err(Failure::Negative);
         }
     };
+    if let Some(file) = &args.file {
+        repl.adopt_loaded(&file.display().to_string());
+    }
     let greeting = format!(
         "connected to {}; `help` lists the commands, Ctrl-D ends the session",
         repl.arm_name()

@@ -131,6 +131,13 @@ impl<'a> Repl<'a> {
         })
     }
 
+    /// After the session was started with `path` loaded: if `save` wrote it, its points
+    /// count as taught (as after `load`).
+    pub fn adopt_loaded(&mut self, path: &str) {
+        let names = self.session.names();
+        self.adopt_points(path, &names);
+    }
+
     /// What the arm is, in words.
     pub fn arm_name(&self) -> &str {
         &self.arm.name
