@@ -673,6 +673,45 @@ save points.arm
 }
 
 #[test]
+fn a_declaration_the_scene_cannot_have_is_refused_when_typed() {
+    let dir = dir("badscene");
+    std::fs::write(dir.join("pick.arm"), PICK).expect("write");
+    std::fs::write(
+        dir.join("sunk.arm"),
+        "table z 0mm\nblock s at p(300, 0, -20, 0, 0, 0) size (30, 30, 30)\n",
+    )
+    .expect("write");
+    let input = "\
+block q at p(0, 0, 0, 0, 0, 0) size (30, 30, 30)
+block q at p(300, -120, 0, 0, 0, 0) size (30, 30, 30)
+block f at p(200, -150, 40, 0, 0, 0) size (20, 20, 20)
+moveJ above_c
+moveL top(c)
+suction on
+moveL above_c
+jog rz 200
+jog j1 +5
+where
+";
+    let out = repl(&dir, &["pick.arm"], input);
+    let printed = text(&out);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    // Failed: the block in the base, the turn of more than half a turn.
+    assert!(stderr.contains("2 commands failed"), "{printed}\n{stderr}");
+    // The block inside the base is refused and taken back: `q` can be declared again.
+    assert!(printed.contains("inside the arm's base"), "{printed}");
+    assert!(printed.contains("the input is taken back"), "{printed}");
+    // A warning of the scene (a block declared in the air) is said once, when declared; the
+    // block in the cup is not said to float.
+    assert_eq!(printed.matches("floats").count(), 1, "{printed}");
+    assert!(printed.contains("a turn is at most 180deg"), "{printed}");
+    assert!(printed.contains("holding  `c`"), "{printed}");
+    // A FILE whose scene cannot be is an error before the session.
+    let out = repl(&dir, &["sunk.arm"], "where\n");
+    assert_eq!(code(&out), 1, "{}", text(&out));
+}
+
+#[test]
 fn a_simulator_s_own_blocks_are_not_taken_into_a_session_that_declares_none() {
     let _one_at_a_time = crate::run::real_time();
     let dir = dir("undeclared");

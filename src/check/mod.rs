@@ -56,6 +56,14 @@ impl Checked {
     }
 }
 
+/// The checks of a scene on its own (blocks standing on something and inside nothing): what
+/// a REPL asks of a declaration when it is typed, before any motion.
+pub fn check_scene(scene: &crate::lang::mission::Scene, robot: &Robot) -> Diagnostics {
+    let mut diagnostics = Diagnostics::new();
+    scene::check(scene, robot, &mut diagnostics);
+    diagnostics
+}
+
 /// Checks `mission` for `robot`, starting from the arm's state `start`.
 pub fn check(mission: &Mission, robot: &Robot, start: &ArmState) -> Checked {
     let mut diagnostics = Diagnostics::new();

@@ -72,7 +72,8 @@ pub(crate) fn run(args: &ReplArgs) -> Result<(), Failure> {
         let shown = file.display().to_string();
         let at = session.argument(&format!("load {shown}"));
         let path = crate::lang::source::Span::new(at.file, 5, 5 + shown.len());
-        let found = session.load(&shown, path);
+        let mut found = session.load(&shown, path);
+        found.extend(crate::check::check_scene(session.scene(), &robot));
         let sorted = found.sorted();
         if !sorted.is_empty() {
             print!("{}", render(&sorted, session.sources(), style, 100));

@@ -208,6 +208,17 @@ fn jog(rest: &[&str], robot: &Robot) -> Result<Command, String> {
         Some("-") => Amount::Step { back: true },
         Some(text) => Amount::Exactly(quantity(text, axis.angular(), robot)?),
     };
+    // A turn is a straight line in orientation, which goes the short way round: one of more
+    // than half a turn would turn the other way.
+    if let (Axis::About { .. }, Amount::Exactly(v)) = (axis, amount) {
+        if v.abs() > std::f64::consts::PI + 1e-12 {
+            return Err(format!(
+                "a turn is at most 180deg either way (it goes the short way round); turn in \
+                 steps, or jog a joint (`jog j6 {}`)",
+                crate::lang::value::short(v.to_degrees())
+            ));
+        }
+    }
     Ok(Command::Jog(Jog { axis, amount }))
 }
 
@@ -272,6 +283,13 @@ fn step(rest: &[&str], robot: &Robot) -> Result<Command, String> {
         _ => return Err(usage.to_string()),
     };
     match crate::lang::evaluate(text, robot) {
+        Ok(Value::Quantity(v, d)) if d == Dim::ANGLE && v > std::f64::consts::PI + 1e-12 => {
+            Err("an angle step is at most 180deg (a turn goes the short way round)".to_string())
+        }
+        Ok(Value::Quantity(v, d)) if d == Dim::LENGTH && v > 2.0 * robot.span() => Err(format!(
+            "a length step is at most {}mm, the arm's whole reach",
+            (2.0 * robot.span()).round()
+        )),
         Ok(Value::Quantity(v, d)) if (d == Dim::LENGTH || d == Dim::ANGLE) && v > 0.0 => {
             Ok(Command::Step {
                 value: v,
@@ -440,6 +458,8 @@ mod tests {
         );
         assert!(matches!(p("step -1mm"), Some(Err(_))));
         assert!(matches!(p("step 5"), Some(Err(_))));
+        assert!(matches!(p("step 181deg"), Some(Err(_))));
+        assert!(matches!(p("step 5000mm"), Some(Err(_))));
         assert_eq!(p("teach A"), Some(Ok(Command::Teach("A".into()))));
         assert!(matches!(p("teach"), Some(Err(_))));
         assert_eq!(p("save out.arm"), Some(Ok(Command::Save("out.arm".into()))));

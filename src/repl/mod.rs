@@ -383,7 +383,19 @@ impl<'a> Repl<'a> {
     ) -> Option<(World, Option<Failure>)> {
         let outcome = pipeline::run(mission, self.robot, start);
         let shown = sources.unwrap_or_else(|| self.session.sources());
-        self.show(&outcome.diagnostics, shown);
+        // The session's scene warnings were said when it was declared; not again per input.
+        let repeated = |d: &&crate::diagnostic::Diagnostic| {
+            sources.is_none() && d.code == crate::diagnostic::Code::Scene && !d.is_error()
+        };
+        let findings: Vec<&crate::diagnostic::Diagnostic> = outcome
+            .diagnostics
+            .sorted()
+            .into_iter()
+            .filter(|d| !repeated(d))
+            .collect();
+        if !findings.is_empty() {
+            say(&render(&findings, shown, self.options.style, 100));
+        }
         let fly_at_end = (outcome.diagnostics.iter())
             .any(|d| d.code == crate::diagnostic::Code::Fly && d.message.contains("last motion"));
         if fly_at_end && sources.is_none() {
@@ -512,7 +524,11 @@ impl<'a> Repl<'a> {
             .enumerate()
         {
             mine.pose = now.pose;
-            // What later inputs compute from a block (`top(b)`) is where it is now.
+            // What later inputs compute from a block (`top(b)`) is where it is now, once it
+            // stands somewhere (a block in the cup keeps where it last stood).
+            if world.held.is_some_and(|h| h.block == i) {
+                continue;
+            }
             self.session.place_block(i, now.pose);
             if let Some(declared) = self.scene.blocks.get_mut(i) {
                 declared.pose = now.pose;
@@ -590,6 +606,18 @@ impl<'a> Repl<'a> {
 
     /// [`Repl::sync_scene`] after an accepted input: one it refuses is taken back.
     fn accept_scene(&mut self) -> bool {
+        if *self.session.scene() != self.scene {
+            // A declaration is checked when it is typed: one the scene cannot have (a block
+            // inside the base or another block, sunk into the table) is taken back, and its
+            // warnings are said once, here.
+            let found = crate::check::check_scene(self.session.scene(), self.robot);
+            self.show(&found, self.session.sources());
+            if found.has_errors() {
+                self.session.take_back();
+                say("the input is taken back");
+                return false;
+            }
+        }
         match self.sync_scene() {
             Ok(()) => true,
             Err(why) => {
