@@ -28,6 +28,13 @@ fn repl(cwd: &Path, args: &[&str], input: &str) -> Output {
     repl_on_port(cwd, &all, input)
 }
 
+/// How many sessions a host opened on a simulator, by its events.
+fn handshakes(events: &[(Instant, armscript::sim::Event)]) -> usize {
+    (events.iter())
+        .filter(|(_, e)| matches!(e, armscript::sim::Event::Connected))
+        .count()
+}
+
 fn text(output: &Output) -> String {
     String::from_utf8_lossy(&output.stdout).into_owned()
 }
@@ -462,10 +469,7 @@ fn on_a_port_one_session_carries_every_motion_and_ends_with_the_drives_off() {
     assert!((q - want).amax() < 1e-12, "the simulator is at {q:?}");
     assert_eq!(device.state(), armscript::protocol::State::Disabled);
     // One session: one handshake for both jogs.
-    let connected = events
-        .iter()
-        .filter(|(_, e)| matches!(e, armscript::sim::Event::Connected))
-        .count();
+    let connected = handshakes(&events);
     assert_eq!(connected, 1, "{events:?}");
 }
 
@@ -579,10 +583,7 @@ fn after_a_lost_link_the_next_motion_opens_a_session_again() {
     let at = wheres(&printed);
     assert!(at[0][1] > 10.0 && at[0][1] < 30.0, "{printed}");
     let (device, events) = sim.stop();
-    let connected = events
-        .iter()
-        .filter(|(_, e)| matches!(e, armscript::sim::Event::Connected))
-        .count();
+    let connected = handshakes(&events);
     assert_eq!(connected, 2, "{events:?}");
     assert!((device.joints()[1].to_degrees() - at[0][1]).abs() < 1e-3);
 }

@@ -99,7 +99,6 @@ fn say(text: &str) {
 impl<'a> Repl<'a> {
     /// A REPL on `arm`, its session elaborated by `session` (with a script already loaded, if
     /// one was). `interrupt` is set by Ctrl-C.
-    #[allow(clippy::too_many_arguments)]
     pub fn new(
         robot: &'a Robot,
         loader: &'a dyn Loader,
@@ -141,11 +140,6 @@ impl<'a> Repl<'a> {
     /// What the arm is, in words.
     pub fn arm_name(&self) -> &str {
         &self.arm.name
-    }
-
-    /// The arm's state as the REPL knows it.
-    pub fn state(&self) -> &ArmState {
-        &self.state
     }
 
     /// Every name bound in the session (for completion).

@@ -103,21 +103,6 @@ impl<'a> Session<'a> {
         names
     }
 
-    /// The names bound with [`Session::bind`], with their values, in the order taught.
-    pub fn taught(&self) -> Vec<(String, Value)> {
-        let mut found: Vec<(&Rc<BindingInfo>, Value)> = (self.top().values())
-            .filter(|b| b.info.what == TAUGHT)
-            .filter_map(|b| match &b.item {
-                Item::Value(v) => Some((&b.info, v.clone())),
-                Item::Proc(_) => None,
-            })
-            .collect();
-        found.sort_by_key(|(info, _)| (info.span.file, info.span.start));
-        (found.into_iter())
-            .map(|(info, v)| (info.name.clone(), v))
-            .collect()
-    }
-
     /// The value a top-level name is bound to (none for a procedure or an unbound name).
     pub fn value(&self, name: &str) -> Option<Value> {
         match &self.top().get(name)?.item {
@@ -450,7 +435,7 @@ mod tests {
         let q = crate::robot::Joints::from([0.1, 0.0, 0.0, 0.0, 0.0, 0.0]);
         assert_eq!(s.bind("A", Value::Joints(q), at), Ok(()));
         assert_eq!(s.bind("A", Value::Joints(q * 2.0), at), Ok(()));
-        assert_eq!(s.taught(), vec![("A".to_string(), Value::Joints(q * 2.0))]);
+        assert_eq!(s.value("A"), Some(Value::Joints(q * 2.0)));
         let e = s.enter("moveJ A");
         assert_eq!(codes(&e.diagnostics), vec![]);
         let e = s.enter("let B = 1mm");
