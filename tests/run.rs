@@ -636,12 +636,19 @@ fn a_dropped_setpoint_and_a_stall_past_the_watchdog_halt_the_arm() {
         matches!(kind, FaultKind::Watchdog | FaultKind::Underrun),
         "{kind:?}: {detail}"
     );
-    let after = at.duration_since(injected.at);
+    // Counted from the last frame the device heard, not from the stalled one: a host running
+    // late (a loaded machine) sends that one later, and the watchdog does not wait for it.
+    let heard = injected.previous.expect("frames before the stall");
+    let after = at.duration_since(heard);
     let watchdog = Duration::from_millis(100);
-    assert!(
-        after + PERIOD >= watchdog && after <= watchdog + 2 * PERIOD,
-        "{after:?}"
-    );
+    match kind {
+        // Its queue (at most 100 ms of setpoints) may run out first, never later.
+        FaultKind::Underrun => assert!(after <= watchdog + 2 * PERIOD, "{after:?}"),
+        _ => assert!(
+            after + PERIOD >= watchdog && after <= watchdog + 2 * PERIOD,
+            "{after:?}"
+        ),
+    }
     assert!(
         v["faults"][0]
             .as_str()
@@ -678,9 +685,11 @@ fn a_link_cut_mid_run_is_a_link_failure_and_the_device_halts_on_its_watchdog() {
     let cut = f.injected.first().expect("cut");
     let (kind, at, _) = halted(&f.events).expect("the device halted by itself");
     assert_eq!(kind, FaultKind::Watchdog);
-    let after = at.duration_since(cut.at);
+    // From the last frame it heard.
+    let after = at.duration_since(cut.previous.expect("frames before the cut"));
+    let watchdog = Duration::from_millis(100);
     assert!(
-        after <= Duration::from_millis(100) + 2 * PERIOD,
+        after + PERIOD >= watchdog && after <= watchdog + 2 * PERIOD,
         "{after:?}"
     );
 }

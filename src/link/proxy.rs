@@ -101,6 +101,9 @@ pub struct Injection {
     pub fault: Fault,
     /// When its frame reached the proxy.
     pub at: Instant,
+    /// When the last frame before it in the same direction was passed on, if one was: what the
+    /// far end last heard, which is what a watchdog there counts from.
+    pub previous: Option<Instant>,
     /// The frame as it arrived, before the fault (its zero delimiter last).
     pub frame: Vec<u8>,
 }
@@ -181,6 +184,7 @@ impl Pass {
         let mut frame = Vec::new();
         let mut count = 0u64;
         let mut line_free = Instant::now();
+        let mut passed: Option<Instant> = None;
         let mut buf = [0u8; 512];
         while !self.stop.load(Ordering::SeqCst) {
             let Ok(n) = self.from.read(&mut buf, Duration::from_millis(1)) else {
@@ -204,6 +208,7 @@ impl Pass {
                         log.push(Injection {
                             fault: fault.clone(),
                             at: now,
+                            previous: passed,
                             frame: out.clone(),
                         });
                     }
@@ -241,6 +246,9 @@ impl Pass {
                 if self.to.write_all(&out).is_err() {
                     self.stop.store(true, Ordering::SeqCst);
                     return;
+                }
+                if real && !out.is_empty() {
+                    passed = Some(Instant::now());
                 }
             }
         }
