@@ -28,11 +28,25 @@ use crate::robot::{DOF, Joints, Robot, Singularities};
 use crate::state::ArmState;
 use crate::world::World;
 
+mod sampling;
+
+pub use sampling::MAX_STEP;
+use sampling::{Allowance, Samples};
+
 /// Sampling period of the dense checks, s.
 pub const SAMPLE_PERIOD: f64 = 1e-3;
 
-/// Within this clearance (mm) collision probes come every [`SAMPLE_PERIOD`].
+/// Within this clearance (mm) collision probes come every [`SAMPLE_PERIOD`], or as often as
+/// no point of the arm moves more than [`NEAR_TRAVEL`] between them when it moves slowly.
 pub const NEAR: f64 = 2.0;
+
+/// Within [`NEAR`], the farthest any point of the arm moves between two probes, mm, unless
+/// that is closer than one [`SAMPLE_PERIOD`].
+pub const NEAR_TRAVEL: f64 = 0.05;
+
+/// The most samples and probes the dense checks take for one mission: about 10 s of work on
+/// one core. A mission that would need more is refused (`arm::too-large`).
+pub const MAX_WORK: usize = 15_000_000;
 
 /// Largest deviation of a `moveL` sample from its ideal pose, mm.
 pub const LINE_DEVIATION_MM: f64 = 0.01;
@@ -116,20 +130,17 @@ pub fn verify(
     let mut speeds = vec![Joints::zeros(); trajectory.segments.len()];
     // The last sample of a motion, across segment joins (events between motions are skipped).
     let mut previous: Option<(f64, JointState)> = None;
+    let allowance = Allowance::new(robot);
+    let mut work = 0;
     for (k, seg) in trajectory.segments.iter().enumerate() {
-        // A hold is the same state throughout: its ends say all.
-        let steps = if matches!(seg.motion, Motion::Hold(_)) {
-            1
-        } else {
-            (seg.duration / SAMPLE_PERIOD).ceil().max(0.0) as usize
-        };
-        for i in 0..=steps {
-            let t = if i == steps {
-                seg.duration
-            } else {
-                (i as f64 * SAMPLE_PERIOD).min(seg.duration)
-            };
-            let state = seg.sample(t);
+        if work > MAX_WORK {
+            report
+                .diagnostics
+                .push(too_much_work(mission, seg.instruction));
+            return report;
+        }
+        let mut samples = Samples::new(seg, allowance);
+        for (t, state) in samples.by_ref() {
             report.samples += 1;
             let time = seg.start + t;
             limits(
@@ -167,6 +178,14 @@ pub fn verify(
                 );
             }
         }
+        if !matches!(seg.motion, Motion::Hold(_)) {
+            // Between samples a joint may go faster than any sample saw, by at most the
+            // velocity change a step may see.
+            for (j, peak) in speeds[k].iter_mut().enumerate() {
+                *peak += allowance.velocity_slack(j);
+            }
+        }
+        work += samples.taken;
         report.peak_velocity_ratio = report.peak_velocity_ratio.max(report.peaks[k].velocity);
         report.peak_acceleration_ratio = report
             .peak_acceleration_ratio
@@ -197,8 +216,35 @@ pub fn verify(
             ));
         }
     }
-    collisions(trajectory, mission, robot, start, &speeds, &mut report);
+    collisions(
+        trajectory,
+        mission,
+        robot,
+        start,
+        &speeds,
+        work,
+        &mut report,
+    );
     report
+}
+
+/// The error for a mission whose dense checks would take more than [`MAX_WORK`] samples and
+/// probes, at the instruction they had come to.
+fn too_much_work(mission: &Mission, instruction: usize) -> Diagnostic {
+    at(
+        mission,
+        instruction,
+        Code::TooLarge,
+        format!(
+            "the dense check of this mission needs more than {MAX_WORK} samples and probes \
+             (about {:.1} h of motion near the limits); it stopped here",
+            MAX_WORK as f64 * SAMPLE_PERIOD / 3600.0
+        ),
+        "checked up to here".to_string(),
+        "shorten the mission (fewer or shorter motions, fewer repetitions), or check it in \
+         parts with `--from`"
+            .to_string(),
+    )
 }
 
 /// Checks one `moveL` sample against its ideal pose and branch.
@@ -405,13 +451,16 @@ fn collisions(
     robot: &Robot,
     start: &ArmState,
     speeds: &[Joints],
+    work: usize,
     report: &mut Report,
 ) {
     // Without a collision model there is nothing to probe, but the world still follows the
     // suction: the plan's end state comes from here.
-    let probing = !robot.collision().links.is_empty();
+    let mut probing = !robot.collision().links.is_empty();
     let obstacles = Collider::new(robot, &mission.scene);
     let mut world = start.world.clone();
+    // Whether the world has changed since the last probe (nothing probed yet counts as changed).
+    let mut changed = true;
     let mut first_hit: Vec<Option<(f64, Hit)>> = vec![None; mission.instructions.len()];
     let largest_block = mission
         .scene
@@ -420,12 +469,31 @@ fn collisions(
         .map(|b| b.size.norm())
         .fold(0.0, f64::max);
     for (k, seg) in trajectory.segments.iter().enumerate() {
+        if probing && work + report.probes > MAX_WORK {
+            // The world is still followed to the end; the arm is no longer probed.
+            report
+                .diagnostics
+                .push(too_much_work(mission, seg.instruction));
+            probing = false;
+        }
         let tool = seg.tool;
         let arms = lever_arms(robot, &tool, largest_block);
         // Two moving parts can close on each other at the sum of their speeds.
         let bound = 2.0 * (0..DOF).map(|j| speeds[k][j] * arms[j]).sum::<f64>() * 1.05;
-        if probing {
-            let mut probe_at = |t: f64, report: &mut Report| -> (f64, bool) {
+        // Near contact: a probe every sample period, or further apart when no point can move
+        // more than `NEAR_TRAVEL` in between.
+        let near_step = if bound > 0.0 {
+            (NEAR_TRAVEL / bound).max(SAMPLE_PERIOD)
+        } else {
+            SAMPLE_PERIOD
+        };
+        // A statement that takes no time leaves the arm where the last probe saw it: it needs a
+        // probe of its own only when a switch of the suction has changed the world since.
+        let seen = seg.duration <= 0.0 && !changed;
+        if probing && !seen {
+            changed = false;
+            // The margin to a hit, the nearest distance, and whether it is the lowest so far.
+            let mut probe_at = |t: f64, report: &mut Report| -> (f64, f64, bool) {
                 let q = seg.sample(t).q;
                 world.carry(&robot.flange(&q));
                 let held = world.held.map(|h| h.block);
@@ -433,7 +501,9 @@ fn collisions(
                 report.probes += 1;
                 let time = seg.start + t;
                 let mut lowest = false;
+                let mut nearest = f64::INFINITY;
                 if let Some(Nearest { distance, between }) = probe.nearest {
+                    nearest = distance;
                     if report
                         .min_clearance
                         .as_ref()
@@ -455,14 +525,14 @@ fn collisions(
                         none => *none = Some((contact.depth, Hit { contact, time })),
                     }
                 }
-                (probe.margin, lowest)
+                (probe.margin, nearest, lowest)
             };
             let mut t = 0.0;
             let mut times = Vec::new();
             // Which of `times` found the lowest clearance so far, if one in this segment did.
             let mut lowest = None;
             loop {
-                let (margin, is_lowest) = probe_at(t, report);
+                let (margin, _, is_lowest) = probe_at(t, report);
                 if is_lowest {
                     lowest = Some(times.len());
                 }
@@ -471,22 +541,25 @@ fn collisions(
                     break;
                 }
                 let step = if bound > 0.0 {
-                    ((margin - NEAR) / bound).max(SAMPLE_PERIOD)
+                    ((margin - NEAR) / bound).max(near_step)
                 } else {
                     f64::INFINITY
                 };
                 t = (t + step).min(seg.duration);
             }
             // Probes far from everything are sparse; between the neighbours of the one with the
-            // lowest clearance, look again every sample period, so that the reported minimum is the
-            // one the arm really comes to.
-            if let Some(i) = lowest {
+            // lowest clearance, look again as densely as near contact, so that the reported
+            // minimum is the one the arm really comes to. Where the clearance is well above the
+            // lowest, no point can close the difference before the next probe. (A hold has
+            // nothing to look for: its clearance does not change.)
+            if let (Some(i), true) = (lowest, bound > 0.0) {
                 let from = times[i.saturating_sub(1)];
                 let to = times[(i + 1).min(times.len() - 1)];
-                let mut t = from + SAMPLE_PERIOD;
+                let mut t = from + near_step;
                 while t < to {
-                    probe_at(t, report);
-                    t += SAMPLE_PERIOD;
+                    let (_, nearest, _) = probe_at(t, report);
+                    let best = report.min_clearance.as_ref().map_or(nearest, |c| c.mm);
+                    t += ((nearest - best) / bound).max(near_step);
                 }
             }
         }
@@ -496,6 +569,7 @@ fn collisions(
         if let Some(EventKind::Suction(on)) = event.map(|e| &e.kind) {
             let flange = robot.flange(&seg.sample(0.0).q);
             world.switch_suction(*on, &flange, robot.suction());
+            changed = true;
         }
     }
     let end = trajectory.sample(trajectory.duration()).state.q;
