@@ -84,6 +84,10 @@ pub(crate) fn run(args: &PlanArgs) -> Result<(), Failure> {
     // are how one sees what goes wrong. The exit code says it may not run.
     if let Some(trajectory) = &result.trajectory {
         if let Some(path) = &args.csv {
+            samples::fits(trajectory, args.rate).map_err(|message| {
+                eprintln!("error: --csv {}: {message}", path.display());
+                Failure::Usage
+            })?;
             let written = samples::write_csv(path, trajectory, &result, &robot, args.rate);
             written.map_err(|e| output_error(path, &e))?;
         }

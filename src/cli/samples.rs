@@ -8,6 +8,7 @@ use std::path::Path;
 use super::check::FileResult;
 use super::output::tidy;
 use crate::geometry::{euler_xyz, rad_to_deg};
+use crate::lang::value::short;
 use crate::plan::trajectory::Trajectory;
 use crate::robot::{DOF, Robot};
 
@@ -59,6 +60,31 @@ pub(crate) fn rows<'a>(
             line: tick.segment.map_or(0, |k| result.segment_line(k)),
         }
     })
+}
+
+/// The most rows `arm plan --csv` writes (about 1 GB of CSV): a plan that would need more at
+/// its `--rate` is refused before anything is written.
+pub(crate) const MAX_ROWS: usize = 4_000_000;
+
+/// Whether the samples of `trajectory` at `rate` Hz fit in [`MAX_ROWS`]; if not, why, in words
+/// that say which rate would fit.
+pub(crate) fn fits(trajectory: &Trajectory, rate: f64) -> Result<(), String> {
+    let rows = trajectory.ticks(1.0 / rate).len();
+    if rows <= MAX_ROWS {
+        return Ok(());
+    }
+    let duration = trajectory.duration();
+    // The highest rate that fits, rounded down to two significant digits.
+    let most = (MAX_ROWS - 1) as f64 / duration.max(1e-9);
+    let scale = 10f64.powf(most.log10().floor() - 1.0);
+    let fitting = (most / scale).floor() * scale;
+    Err(format!(
+        "the plan lasts {} s, so {rows} rows at {} Hz; at most {MAX_ROWS} rows (about 1 GB) are \
+         written: give `--rate {}` or less",
+        short(duration),
+        short(rate),
+        short(fitting),
+    ))
 }
 
 /// Writes the samples at `rate` Hz to `path` as CSV.
