@@ -277,7 +277,11 @@ fn bad_input_and_failed_plans_have_the_documented_exit_codes() {
 #[test]
 fn a_csv_too_large_for_its_rate_is_refused_before_anything_is_written() {
     let script = temp("long-holds.arm");
-    std::fs::write(&script, "moveJ j(10, 0, 0, 0, 0, 0)\nrepeat 20 { wait 86400s }\n").unwrap();
+    std::fs::write(
+        &script,
+        "moveJ j(10, 0, 0, 0, 0, 0)\nrepeat 20 { wait 86400s }\n",
+    )
+    .unwrap();
     let csv = temp("long-holds.csv");
     let _ = std::fs::remove_file(&csv);
     let (script_arg, csv_arg) = (script.to_str().unwrap(), csv.to_str().unwrap());
@@ -286,7 +290,10 @@ fn a_csv_too_large_for_its_rate_is_refused_before_anything_is_written() {
     assert_eq!(code(&out), 2, "{err}");
     assert!(!csv.exists(), "nothing is written");
     // It says how many rows, the bound, and a rate that fits.
-    assert!(err.contains("1728000.504 s, so 1728000505 rows at 1000 Hz"), "{err}");
+    assert!(
+        err.contains("1728000.504 s, so 1728000505 rows at 1000 Hz"),
+        "{err}"
+    );
     assert!(err.contains("at most 4000000 rows"), "{err}");
     let rate: f64 = err
         .split("`--rate ")

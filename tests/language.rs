@@ -218,3 +218,37 @@ fn the_from_start_state_is_an_expression() {
     let err = armscript::lang::evaluate("j(0, 30)", &robot).unwrap_err();
     assert!(err.contains("takes 6 values"), "{err}");
 }
+
+#[test]
+fn imports_nest_at_most_the_documented_depth() {
+    let robot = Robot::zju1();
+    let chain = |files: usize| {
+        let mut loader = armscript::lang::MemoryLoader::new();
+        for k in 0..files {
+            let next = if k + 1 < files {
+                format!("import \"f{}.arm\"\n", k + 1)
+            } else {
+                String::new()
+            };
+            loader = loader.with(format!("f{k}.arm"), format!("{next}let p{k} = 1\n"));
+        }
+        armscript::lang::load_source(
+            Path::new("main.arm"),
+            "import \"f0.arm\"\n",
+            &loader,
+            &robot,
+        )
+    };
+    let depth = armscript::lang::elaborate::MAX_IMPORT_DEPTH;
+    let fine = chain(depth);
+    assert!(!fine.diagnostics.has_errors(), "{:?}", fine.diagnostics);
+    let deep = chain(depth + 40);
+    let found: Vec<_> = deep.diagnostics.iter().collect();
+    assert_eq!(found.len(), 1, "{found:?}");
+    assert_eq!(found[0].code, armscript::diagnostic::Code::TooLarge);
+    assert!(
+        found[0].message.contains("imports nest more than 64"),
+        "{}",
+        found[0].message
+    );
+}

@@ -37,7 +37,11 @@ pub fn builtin_names() -> impl Iterator<Item = &'static str> {
 }
 
 /// Largest mission elaboration will expand (instructions), against runaway loops.
-pub const MAX_INSTRUCTIONS: usize = 1_000_000;
+pub const MAX_INSTRUCTIONS: usize = 500_000;
+
+/// How deeply imports may nest: a file imported by a file imported by ... this many deep (each
+/// level is a recursion of the elaborator).
+pub const MAX_IMPORT_DEPTH: usize = 64;
 
 /// Most statements elaboration will run (loops that emit nothing count too).
 pub const MAX_WORK: usize = 5_000_000;
@@ -341,6 +345,17 @@ impl<'a> Elaborator<'a> {
                     return;
                 }
                 Some(file) => file,
+                None if self.loading.len() > MAX_IMPORT_DEPTH => {
+                    let d = Diagnostic::error(
+                        Code::TooLarge,
+                        path_span,
+                        format!("imports nest more than {MAX_IMPORT_DEPTH} files deep here"),
+                    )
+                    .label("one import too deep")
+                    .help("import the files from one place instead of each from the one before");
+                    self.report(d);
+                    return;
+                }
                 None => match self.loader.load(&resolved) {
                     Ok(text) => {
                         let file = self.add_file(resolved.clone(), &text);
