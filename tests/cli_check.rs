@@ -258,3 +258,48 @@ fn from_is_the_start_even_without_a_motion() {
     assert_eq!(code(&out), 1);
     assert_eq!(json(&out)["diagnostics"][0]["code"], "arm::collision");
 }
+
+#[test]
+fn every_pass_of_a_loop_is_reported_with_its_value_up_to_three_then_counted() {
+    let dir = std::env::temp_dir().join(format!("armscript-passes-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let script = dir.join("passes.arm");
+    // k = 2 .. 7 are out of reach, each by more.
+    std::fs::write(
+        &script,
+        "for k in 0..8 {\n    moveJ p(250 + 150 * k, 0, 200, 180, 0, 0)\n}\nrepeat 2 { moveJ p(900, 0, 200, 180, 0, 0) }\n",
+    )
+    .unwrap();
+    let path = script.to_str().unwrap();
+    let v = crate::common::json(&crate::common::arm(&["check", "--format", "json", path]));
+    let found = v["diagnostics"].as_array().expect("diagnostics");
+    let in_loop: Vec<_> = found.iter().filter(|d| d["line"] == 2).collect();
+    let passes: Vec<_> = in_loop
+        .iter()
+        .map(|d| d["chain"][0]["pass"].as_str().unwrap_or("").to_string())
+        .collect();
+    assert_eq!(passes, ["k = 2", "k = 3", "k = 4"], "{v}");
+    for d in &in_loop {
+        assert_eq!(d["chain"][0]["kind"], "pass");
+        assert_eq!(d["chain"][0]["at"], format!("{path}:1:5"));
+        assert_eq!(d["calls"].as_array().map(Vec::len), Some(0));
+    }
+    // Different helps (each pass its own target), so none is lost: three, then 3 more.
+    assert_eq!(in_loop[2]["more"], 3, "{v}");
+    assert!(
+        in_loop[0]["help"]
+            .as_str()
+            .unwrap()
+            .contains("p(550, 0, 200")
+    );
+    // The same finding in each pass of a `repeat` is one finding, at its first pass.
+    let repeated: Vec<_> = found.iter().filter(|d| d["line"] == 4).collect();
+    assert_eq!(repeated.len(), 1, "{v}");
+    assert_eq!(repeated[0]["chain"][0]["pass"], "pass 1 of 2");
+    assert_eq!(repeated[0]["more"], 0);
+    // The text says the pass under the loop variable, and how many more.
+    let out = crate::common::arm(&["check", path]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("╰── k = 3"), "{text}");
+    assert!(text.contains("and 3 more like this here"), "{text}");
+}

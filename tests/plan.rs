@@ -881,7 +881,7 @@ proptest! {
         // that breaks the arm's limits.
         for d in &outcome.diagnostics {
             prop_assert!(
-                !d.help.as_deref().unwrap_or("").contains("planner fault"),
+                d.code != armscript::diagnostic::Code::Planner,
                 "{text}\n{}: {}", d.code, d.message
             );
         }

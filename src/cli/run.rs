@@ -18,8 +18,8 @@ use super::check::clearance_words;
 use super::output::{compact, plural, print, print_json, stdout_style, tidy};
 use super::progress::Progress as Bar;
 use crate::clock::Clock;
-use crate::diagnostic::Diagnostic;
 use crate::diagnostic::render::{render, to_json};
+use crate::diagnostic::{Diagnostic, Site};
 use crate::exec::Failure as RunFailure;
 use crate::exec::connect::DeviceInfo;
 use crate::exec::run::{Options, Progress, Ran, Run, WorldProblem, run as run_on};
@@ -429,8 +429,8 @@ impl Report<'_> {
         let at = sources.location(instruction.span);
         let statement = sources.snippet(instruction.span);
         let statement = statement.lines().next().unwrap_or("").trim().to_string();
-        let called_from = instruction.calls.first().map(|c| {
-            let l = sources.location(*c);
+        let called_from = instruction.calls.iter().find_map(Site::call).map(|c| {
+            let l = sources.location(c);
             (format!("{}:{}", l.file, l.line), l.line)
         });
         Some(Place {

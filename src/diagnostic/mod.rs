@@ -82,6 +82,9 @@ pub enum Code {
     TooLarge,
     /// An `expect` the world does not meet at the end of the mission.
     Expect,
+    /// A plan that breaks a limit of the arm though every input was valid: the dense check
+    /// caught a fault of the planner, not of the script.
+    Planner,
 }
 
 impl Code {
@@ -113,6 +116,7 @@ impl Code {
             Code::Io => "arm::io",
             Code::TooLarge => "arm::too-large",
             Code::Expect => "arm::expect",
+            Code::Planner => "arm::planner",
         }
     }
 }
@@ -147,8 +151,42 @@ pub struct Diagnostic {
     pub secondary: Vec<Label>,
     /// How to fix it.
     pub help: Option<String>,
-    /// The procedure calls the finding was reached through, outermost first.
-    pub call_sites: Vec<Span>,
+    /// The procedure calls and loop passes the finding was reached through, outermost first.
+    pub call_sites: Vec<Site>,
+    /// How many more findings like it at its place were left out (a loop's later passes).
+    pub more: usize,
+}
+
+/// One step of the way to a finding: a procedure call, or a pass of a loop.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Site {
+    /// A call, at the call's span.
+    Call(Span),
+    /// A pass of a loop: the loop's variable (or count) and which pass, in words
+    /// (`k = 3`, `pass 2 of 5`).
+    Pass {
+        /// The loop variable of a `for`, the count of a `repeat`.
+        span: Span,
+        /// Which pass.
+        pass: String,
+    },
+}
+
+impl Site {
+    /// Where it is.
+    pub fn span(&self) -> Span {
+        match self {
+            Site::Call(span) | Site::Pass { span, .. } => *span,
+        }
+    }
+
+    /// The call's span, for a call.
+    pub fn call(&self) -> Option<Span> {
+        match self {
+            Site::Call(span) => Some(*span),
+            Site::Pass { .. } => None,
+        }
+    }
 }
 
 impl Diagnostic {
@@ -174,6 +212,7 @@ impl Diagnostic {
             secondary: Vec::new(),
             help: None,
             call_sites: Vec::new(),
+            more: 0,
         }
     }
 
@@ -201,9 +240,9 @@ impl Diagnostic {
         self
     }
 
-    /// Records the procedure calls the finding came through.
+    /// Records the procedure calls and loop passes the finding came through.
     #[must_use]
-    pub fn called_from(mut self, calls: &[Span]) -> Diagnostic {
+    pub fn called_from(mut self, calls: &[Site]) -> Diagnostic {
         self.call_sites = calls.to_vec();
         self
     }
@@ -215,19 +254,23 @@ impl Diagnostic {
 }
 
 /// At most this many findings are kept for one place (code and span): a statement in a loop
-/// would otherwise report once per iteration.
+/// would otherwise report once per pass. The last one kept says how many more there were.
 pub const MAX_PER_PLACE: usize = 3;
 
 /// Where a finding is: its code and primary span.
 type Place = (Code, u32, u32, u32);
 
+/// What tells two findings at one place apart: what they say (message and help) and the calls
+/// they were reached through (each call's file and start).
+type Said = (String, Option<String>, Vec<(u32, u32)>);
+
 /// Diagnostics gathered by one run: de-duplicated, and capped per place.
 #[derive(Clone, Debug, Default)]
 pub struct Diagnostics {
     items: Vec<Diagnostic>,
-    seen: std::collections::HashSet<(Place, String)>,
-    per_place: std::collections::HashMap<Place, usize>,
-    suppressed: usize,
+    seen: std::collections::HashSet<(Place, Said)>,
+    /// Findings at each place so far, and the index of the last one kept.
+    per_place: std::collections::HashMap<Place, (usize, usize)>,
 }
 
 impl Diagnostics {
@@ -236,31 +279,41 @@ impl Diagnostics {
         Diagnostics::default()
     }
 
-    /// Adds a finding unless the same one is already there, or its place already has
-    /// [`MAX_PER_PLACE`] (then it is only counted, see [`Diagnostics::suppressed`]).
+    /// Adds a finding unless the same one (message, help and the way it was reached) is
+    /// already there, or its place already has [`MAX_PER_PLACE`]: then it is counted, on the
+    /// last one kept there (its `more`; see [`Diagnostics::suppressed`]).
     pub fn push(&mut self, d: Diagnostic) {
         let span = d.primary.span;
         let place = (d.code, span.file.0, span.start, span.end);
-        if !self.seen.insert((place, d.message.clone())) {
+        // The passes a finding came through do not tell it apart: one that says the same in
+        // every pass is one finding (the first pass shown).
+        let way = d.call_sites.iter().filter_map(Site::call);
+        let way = way.map(|at| (at.file.0, at.start));
+        let said = (d.message.clone(), d.help.clone(), way.collect());
+        if !self.seen.insert((place, said)) {
             return;
         }
-        let count = self.per_place.entry(place).or_insert(0);
+        let more = d.more;
+        let index = self.items.len();
+        let (count, last) = self.per_place.entry(place).or_insert((0, index));
         *count += 1;
         if *count > MAX_PER_PLACE {
-            self.suppressed += 1;
+            if let Some(kept) = self.items.get_mut(*last) {
+                kept.more += 1 + more;
+            }
             return;
         }
+        *last = index;
         self.items.push(d);
     }
 
     /// How many findings were left out because their place already had enough.
     pub fn suppressed(&self) -> usize {
-        self.suppressed
+        self.items.iter().map(|d| d.more).sum()
     }
 
-    /// Adds every finding of `other` (and its count of left-out findings).
+    /// Adds every finding of `other` (with the counts of those it left out).
     pub fn extend(&mut self, other: Diagnostics) {
-        self.suppressed += other.suppressed;
         for d in other.items {
             self.push(d);
         }

@@ -9,7 +9,7 @@ use miette::{
 };
 use serde::Serialize;
 
-use super::{Diagnostic, Severity};
+use super::{Diagnostic, Severity, Site};
 use crate::lang::source::{SourceMap, Span};
 
 /// How to draw reports.
@@ -78,6 +78,22 @@ pub struct JsonDiagnostic {
     pub help: String,
     /// The procedure calls it was reached through, outermost first, as `file:line:column`.
     pub calls: Vec<String>,
+    /// The calls and loop passes it was reached through, outermost first.
+    pub chain: Vec<JsonSite>,
+    /// How many more findings like it at its place were left out.
+    pub more: usize,
+}
+
+/// One step of [`JsonDiagnostic::chain`].
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct JsonSite {
+    /// `call` or `pass`.
+    pub kind: &'static str,
+    /// `file:line:column` of the call, or of the loop's variable or count.
+    pub at: String,
+    /// For a pass: which (`k = 3`, `pass 2 of 5`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pass: Option<String>,
 }
 
 /// The JSON record of a diagnostic.
@@ -94,8 +110,26 @@ pub fn to_json(d: &Diagnostic, sources: &SourceMap) -> JsonDiagnostic {
         calls: d
             .call_sites
             .iter()
-            .map(|s| sources.location(*s).to_string())
+            .filter_map(Site::call)
+            .map(|s| sources.location(s).to_string())
             .collect(),
+        chain: d
+            .call_sites
+            .iter()
+            .map(|site| JsonSite {
+                kind: if site.call().is_some() {
+                    "call"
+                } else {
+                    "pass"
+                },
+                at: sources.location(site.span()).to_string(),
+                pass: match site {
+                    Site::Call(_) => None,
+                    Site::Pass { pass, .. } => Some(pass.clone()),
+                },
+            })
+            .collect(),
+        more: d.more,
     }
 }
 
@@ -154,16 +188,24 @@ impl Report {
                 related.push(Note::new(l.span, &l.text, sources));
             }
         }
-        for (k, call) in d.call_sites.iter().rev().enumerate() {
-            let text = if k == 0 {
-                "called here"
-            } else {
-                "which is called here"
+        let mut calls = 0;
+        for site in d.call_sites.iter().rev() {
+            let text = match site {
+                Site::Call(_) => {
+                    calls += 1;
+                    if calls == 1 {
+                        "called here".to_string()
+                    } else {
+                        "which is called here".to_string()
+                    }
+                }
+                Site::Pass { pass, .. } => pass.clone(),
             };
-            if call.file == file {
-                labels.push(labeled(*call, text, false));
+            let span = site.span();
+            if span.file == file {
+                labels.push(labeled(span, &text, false));
             } else {
-                related.push(Note::new(*call, text, sources));
+                related.push(Note::new(span, &text, sources));
             }
         }
         let f = sources.file(file);
@@ -171,7 +213,11 @@ impl Report {
             severity: d.severity,
             code: d.code.as_str(),
             message: d.message.clone(),
-            help: d.help.clone(),
+            help: match (&d.help, d.more) {
+                (help, 0) => help.clone(),
+                (Some(help), more) => Some(format!("{help}\nand {more} more like this here")),
+                (None, more) => Some(format!("and {more} more like this here")),
+            },
             source: NamedSource::new(f.name(), CharColumns(Arc::clone(&f.text))),
             labels,
             related,

@@ -4,6 +4,7 @@
 use nalgebra::{Isometry3, Vector3};
 
 use super::source::Span;
+use crate::diagnostic::Site;
 use crate::geometry::Pose;
 use crate::robot::{Branch, Joints};
 
@@ -33,8 +34,8 @@ pub struct Instruction {
     pub kind: InstructionKind,
     /// The statement's span.
     pub span: Span,
-    /// Procedure call sites, outermost first.
-    pub calls: Vec<Span>,
+    /// The procedure calls and loop passes it came through, outermost first.
+    pub calls: Vec<Site>,
 }
 
 /// The instruction kinds.

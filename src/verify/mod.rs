@@ -196,10 +196,12 @@ pub fn verify(
             report.diagnostics.push(at(
                 mission,
                 i,
-                Code::Limit,
+                Code::Planner,
                 format!("{message} at t = {time:.3} s"),
                 "within this motion".to_string(),
-                "this is a planner fault the check caught: please report the script".to_string(),
+                "this is a planner fault the check caught, not a fault of the script: please \
+                 report the script"
+                    .to_string(),
             ));
         }
     }
@@ -692,7 +694,7 @@ mod tests {
         let report = verify(&jumping, &mission, &robot, &start);
         let found: Vec<_> = report.diagnostics.iter().collect();
         assert_eq!(found.len(), 1, "{found:?}");
-        assert_eq!(found[0].code, Code::Limit);
+        assert_eq!(found[0].code, Code::Planner);
         assert!(
             found[0]
                 .message

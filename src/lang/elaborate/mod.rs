@@ -28,7 +28,7 @@ use super::ast::{Body, Ident};
 use super::mission::{Limits, Mission};
 use super::source::{FileId, SourceMap, Span};
 use super::syntax;
-use crate::diagnostic::{Code, Diagnostic, Diagnostics};
+use crate::diagnostic::{Code, Diagnostic, Diagnostics, Site};
 use crate::robot::Robot;
 
 /// The names of the built-in functions (`p`, `j`, `top`, ...).
@@ -201,8 +201,8 @@ enum Mode {
 struct Ctx {
     env: Env,
     settings: Settings,
-    /// Call sites, outermost first.
-    calls: Vec<Span>,
+    /// Call sites and loop passes, outermost first.
+    calls: Vec<Site>,
     /// Procedures being expanded, outermost first.
     active: Vec<ProcId>,
     mode: Mode,

@@ -389,7 +389,7 @@ mod tests {
         assert!((m.limits.joint_speed - 0.5).abs() < 1e-12);
         assert_eq!(s.names(), vec!["A".to_string(), "down".to_string()]);
         // Each input is its own source, and spans point into it.
-        let span = e.mission.instructions[1].calls[0];
+        let span = e.mission.instructions[1].calls[0].span();
         assert_eq!(s.sources().location(span).to_string(), "<repl 4>:2:1");
     }
 

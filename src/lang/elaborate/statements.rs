@@ -4,7 +4,7 @@ use std::rc::Rc;
 
 use super::scope::{Frame, Item};
 use super::{Ctx, Elaborator, Mode, ProcDef, ProcId};
-use crate::diagnostic::{Code, Diagnostic};
+use crate::diagnostic::{Code, Diagnostic, Site};
 use crate::lang::ast::{Body, Call, Expr, File, Ident, Stmt, StmtKind};
 use crate::lang::mission::{Instruction, InstructionKind};
 use crate::lang::source::Span;
@@ -87,7 +87,7 @@ impl Elaborator<'_> {
                 | StmtKind::Block { .. }
                 | StmtKind::Expect { .. }
         );
-        if top_only && !(ctx.env.at_top() && ctx.calls.is_empty()) {
+        if top_only && !(ctx.env.at_top() && ctx.calls.iter().all(|s| s.call().is_none())) {
             let what = match stmt.kind {
                 StmtKind::Import { .. } => "imports",
                 StmtKind::Proc { .. } => "procedures",
@@ -156,11 +156,16 @@ impl Elaborator<'_> {
         let Ok(n) = self.loop_count(count, ctx, "repeat") else {
             return;
         };
-        for _ in 0..n {
+        for k in 0..n {
             if !self.room_left(span) {
                 return;
             }
+            ctx.calls.push(Site::Pass {
+                span: count.span,
+                pass: format!("pass {} of {n}", k + 1),
+            });
             self.body(body, ctx);
+            ctx.calls.pop();
         }
     }
 
@@ -202,7 +207,12 @@ impl Elaborator<'_> {
             ctx.env.locals.push(Frame::new());
             let value = Item::Value(Value::Number(i as f64));
             let _ = self.bind(&mut ctx.env, var, value, "loop variable", false);
+            ctx.calls.push(Site::Pass {
+                span: var.span,
+                pass: format!("{} = {i}", var.name),
+            });
             self.body(body, ctx);
+            ctx.calls.pop();
             ctx.env.locals.pop();
         }
     }
@@ -384,8 +394,8 @@ impl Elaborator<'_> {
             calls: ctx
                 .calls
                 .iter()
-                .copied()
-                .chain(std::iter::once(call.span))
+                .cloned()
+                .chain(std::iter::once(Site::Call(call.span)))
                 .collect(),
             active: ctx
                 .active
