@@ -4,6 +4,8 @@
 //! - Forward kinematics: [`Robot::fk`], [`Robot::link_frames`].
 //! - Closed-form inverse kinematics: [`Robot::ik`] (every solution, with its [`Branch`]),
 //!   [`Robot::ik_nearest`], [`Robot::ik_on_branch`].
+//! - Where the tool can be with one orientation, and the reachable pose nearest a target:
+//!   [`Robot::reach_at`], [`Robot::reach_grid`], [`Robot::nearest_reachable`] (`reach.rs`).
 //! - Differential kinematics: [`Robot::jacobian`], [`Robot::singularity_measure`],
 //!   [`Robot::joint_velocities`].
 //!
@@ -14,13 +16,18 @@ mod fk;
 mod ik;
 mod jacobian;
 mod model;
+mod reach;
 mod zju1;
 
 pub use branch::{Branch, Elbow, Shoulder, Singularities, Wrist};
 pub use fk::LinkFrames;
-pub use ik::{BranchMiss, IkError, IkReport, IkSolution, IkSolutions, MAX_SOLUTIONS, ReachFailure};
+pub use ik::{
+    BranchMiss, IkError, IkReport, IkSolution, IkSolutions, MAX_SOLUTIONS, MAX_TARGET_DISTANCE_MM,
+    ReachFailure, mm_text,
+};
 pub use jacobian::{DAMPING_THRESHOLD, DampedVelocities, MAX_DAMPING, Twist};
 pub use model::{
     CollisionModel, DOF, DhLink, JointLimits, Joints, LIMIT_TOLERANCE, LinkShape,
     MAX_FULL_TURN_JOINTS, Robot, RobotError, SuctionCup,
 };
+pub use reach::{GridPlane, Nearest, Reach, ReachBall, Wanted};

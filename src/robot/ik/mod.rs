@@ -105,7 +105,18 @@ pub enum ReachFailure {
     TooClose,
     /// Closer to joint 1's axis than the wrist-plane offset `|d2 + d3 + d4|`.
     NearBaseAxis,
+    /// Farther than [`MAX_TARGET_DISTANCE_MM`] from the shoulder: out of reach whatever the
+    /// orientation, and not solved, so that no coordinate, however large, can overflow the
+    /// arithmetic. `by_mm` is how much farther than the arm's links laid end to end reach
+    /// ([`Robot::reach_ball`]).
+    Beyond,
 }
+
+/// Poses whose tool point is farther than this from the shoulder (1 km, the extent a scene may
+/// have) are out of reach before any IK arithmetic: the closed form squares coordinates, which
+/// would overflow to infinity (and on to NaN) for values near the largest `f64`, and a desktop
+/// arm's target a kilometre away is a unit slip.
+pub const MAX_TARGET_DISTANCE_MM: f64 = 1e6;
 
 /// Why one branch has no solution within limits.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -175,16 +186,30 @@ pub enum IkError {
 }
 
 fn reach_message(failure: ReachFailure, by_mm: f64) -> String {
+    let by = mm_text(by_mm);
     match failure {
         ReachFailure::TooFar => {
-            format!("out of reach: the arm would have to stretch {by_mm:.1} mm further")
+            format!("out of reach: the arm would have to stretch {by} mm further")
         }
         ReachFailure::TooClose => {
-            format!("out of reach: the arm would have to fold {by_mm:.1} mm tighter than it can")
+            format!("out of reach: the arm would have to fold {by} mm tighter than it can")
         }
-        ReachFailure::NearBaseAxis => format!(
-            "out of reach: the wrist centre would be {by_mm:.1} mm too close to joint 1's axis"
+        ReachFailure::NearBaseAxis => {
+            format!("out of reach: the wrist centre would be {by} mm too close to joint 1's axis")
+        }
+        ReachFailure::Beyond => format!(
+            "out of reach: {by} mm farther from the shoulder than the arm's links laid end to end"
         ),
+    }
+}
+
+/// A distance in mm for a message: one decimal, or in exponent form when it is too large to
+/// read as digits (`1.00e308`).
+pub fn mm_text(mm: f64) -> String {
+    if mm.abs() < 1e7 {
+        format!("{mm:.1}")
+    } else {
+        format!("{mm:.2e}")
     }
 }
 
@@ -338,6 +363,20 @@ impl Robot {
         let q = pose.rotation.coords;
         if !(t.iter().all(|v| v.is_finite()) && q.iter().all(|v| v.is_finite())) {
             return Err(IkError::NotFinite);
+        }
+        // Measured scaled, so that no coordinate, however large, overflows.
+        let ball = self.reach_ball();
+        let distance = super::reach::length(&(t - ball.centre));
+        if distance > MAX_TARGET_DISTANCE_MM {
+            let miss = BranchMiss::OutOfReach {
+                failure: ReachFailure::Beyond,
+                by_mm: distance - ball.radius,
+            };
+            for branch in Branch::ALL {
+                // A fresh report has room for every branch; a full one has its reasons already.
+                let _ = report.misses.try_push((branch, miss));
+            }
+            return Ok(());
         }
         let flange = if self.tool_is_identity {
             *pose
