@@ -6,6 +6,7 @@
 //! Pure: the mission and robot in, diagnostics and the resolved joint states out.
 
 mod fly;
+mod reach;
 mod resolve;
 mod scene;
 

@@ -2,6 +2,7 @@
 //! joint limits, `conf(...)` branches, and lines that must stay on the branch they start on.
 //! The suction cup is followed along so that `suction on` with nothing to take is reported.
 
+use super::reach::Advisor;
 use super::{ResolvedMove, Step};
 use crate::diagnostic::{Code, Diagnostic, Diagnostics};
 use crate::geometry::{Pose, rad_to_deg};
@@ -9,7 +10,7 @@ use crate::lang::mission::{
     Instruction, InstructionKind, Mission, Move, MoveKind, Target, Waypoint,
 };
 use crate::lang::value::short;
-use crate::robot::{Branch, IkError, Joints, Robot, Singularities};
+use crate::robot::{Branch, IkError, Joints, ReachFailure, Robot, Singularities, mm_text};
 use crate::state::ArmState;
 use crate::world::{Capture, World};
 
@@ -28,13 +29,19 @@ pub(super) fn resolve(
     let mut world = start.world.clone();
     let mut tooled = robot.clone().with_tool(start.tool);
     let mut steps = Vec::with_capacity(mission.instructions.len());
+    let mut advisor = Advisor::new(mission.scene.table.map(|(z, _)| z));
     for instruction in &mission.instructions {
         let step = match &instruction.kind {
             InstructionKind::Move(mv) => {
                 if *tooled.tool() != mv.tool {
                     tooled = robot.clone().with_tool(mv.tool);
                 }
-                match resolve_move(&tooled, mv, &q, instruction) {
+                let mut notes = Vec::new();
+                let resolved = resolve_move(&tooled, mv, &q, instruction, &mut advisor, &mut notes);
+                for note in notes {
+                    diagnostics.push(note.called_from(&instruction.calls));
+                }
+                match resolved {
                     Ok(resolved) => {
                         q = resolved.end;
                         // The cup is the flange's suction tip, whatever the `tool` setting.
@@ -169,12 +176,14 @@ fn nothing_to_take(
     ))
 }
 
-/// One motion's joint states.
+/// One motion's joint states; warnings about targets it can reach are added to `notes`.
 fn resolve_move(
     robot: &Robot,
     mv: &Move,
     from: &Joints,
     instruction: &Instruction,
+    advisor: &mut Advisor,
+    notes: &mut Vec<Diagnostic>,
 ) -> Result<ResolvedMove, Diagnostic> {
     let calls = &instruction.calls;
     match mv.kind {
@@ -182,12 +191,12 @@ fn resolve_move(
             let mut at = *from;
             let mut via = Vec::with_capacity(mv.via.len());
             for point in &mv.via {
-                at = joint_target(robot, point, None, &at, "via point")
+                at = joint_target(robot, point, None, &at, "via point", advisor, notes)
                     .map_err(|d| d.called_from(calls))?;
                 via.push(at);
             }
             let conf = mv.conf.map(|(b, _)| b);
-            let end = joint_target(robot, &mv.target, conf, &at, "target")
+            let end = joint_target(robot, &mv.target, conf, &at, "target", advisor, notes)
                 .map_err(|d| d.called_from(calls))?;
             if let (Some((wanted, span)), Target::Joints(q)) = (mv.conf, mv.target.target) {
                 let (branch, singular) = robot.branch_of(&q);
@@ -219,7 +228,12 @@ fn resolve_move(
                     (robot.fk(&q), Some(q))
                 }
             };
-            let end = line_end(robot, &pose, branch, singular, from, &mv.target)
+            let start = LineStart {
+                branch,
+                singular,
+                from,
+            };
+            let end = line_end(robot, &pose, &start, &mv.target, advisor)
                 .map_err(|d| d.called_from(calls))?;
             if let Some(q) = wanted {
                 if (end - q).amax() > 1e-6 {
@@ -245,45 +259,84 @@ fn resolve_move(
 }
 
 /// A joint-move target: joints checked against the limits, or a pose solved nearest `from`
-/// (on the `conf` branch when given).
+/// (on the `conf` branch when given). A pose reached, without `conf`, only by swinging joint 1
+/// round behind the arm adds a warning to `notes`.
 fn joint_target(
     robot: &Robot,
     point: &Waypoint,
     conf: Option<Branch>,
     from: &Joints,
     what: &str,
+    advisor: &mut Advisor,
+    notes: &mut Vec<Diagnostic>,
 ) -> Result<Joints, Diagnostic> {
+    let unsolved = |e: &IkError, pose: &Pose, advisor: &mut Advisor| {
+        let ctx = Unsolved {
+            robot,
+            point,
+            pose,
+            from,
+            what,
+        };
+        ik_diagnostic(e, &ctx, advisor)
+    };
     match point.target {
         Target::Joints(q) => {
             limits_of(robot, &q, point, what)?;
             Ok(q)
         }
         Target::Pose(pose) => {
-            let solved = match conf {
-                Some(b) => robot.ik_on_branch(&pose, b, from),
-                None => robot.ik_nearest(&pose, from),
+            if let Some(b) = conf {
+                return robot
+                    .ik_on_branch(&pose, b, from)
+                    .map(|s| s.joints)
+                    .map_err(|e| unsolved(&e, &pose, advisor));
+            }
+            let report = robot
+                .ik_report(&pose, from)
+                .map_err(|e| unsolved(&e, &pose, advisor))?;
+            let Some(chosen) = report.solutions.nearest(robot, from) else {
+                let e = report.error().unwrap_or(IkError::NotFinite);
+                return Err(unsolved(&e, &pose, advisor));
             };
-            solved
-                .map(|s| s.joints)
-                .map_err(|e| ik_diagnostic(&e, point, &pose, what))
+            notes.extend(advisor.swing_behind(robot, point, &pose, from, &report.solutions, what));
+            Ok(chosen.joints)
         }
     }
+}
+
+/// Where a line starts: the branch it must keep, and the joints.
+struct LineStart<'a> {
+    branch: Branch,
+    singular: Singularities,
+    from: &'a Joints,
 }
 
 /// A line's end on the branch it starts on.
 fn line_end(
     robot: &Robot,
     pose: &Pose,
-    branch: Branch,
-    singular: Singularities,
-    from: &Joints,
+    start: &LineStart<'_>,
     point: &Waypoint,
+    advisor: &mut Advisor,
 ) -> Result<Joints, Diagnostic> {
+    let LineStart {
+        branch,
+        singular,
+        from,
+    } = *start;
+    let ctx = Unsolved {
+        robot,
+        point,
+        pose,
+        from,
+        what: "target",
+    };
     let report = robot
         .ik_report(pose, from)
-        .map_err(|e| ik_diagnostic(&e, point, pose, "target"))?;
+        .map_err(|e| ik_diagnostic(&e, &ctx, advisor))?;
     if let Some(e) = report.error() {
-        return Err(ik_diagnostic(&e, point, pose, "target"));
+        return Err(ik_diagnostic(&e, &ctx, advisor));
     }
     let found = report.solutions.nearest_where(robot, from, |s| {
         branch.compatible(singular, s.branch, s.singular)
@@ -341,30 +394,62 @@ fn limits_of(robot: &Robot, q: &Joints, point: &Waypoint, what: &str) -> Result<
     }
 }
 
-/// The diagnostic for a pose IK cannot solve.
-fn ik_diagnostic(e: &IkError, point: &Waypoint, pose: &Pose, what: &str) -> Diagnostic {
+/// A pose IK cannot solve, with what its diagnostic says about it.
+struct Unsolved<'a> {
+    robot: &'a Robot,
+    point: &'a Waypoint,
+    pose: &'a Pose,
+    /// Where the arm comes from.
+    from: &'a Joints,
+    /// `target` or `via point`.
+    what: &'a str,
+}
+
+/// The diagnostic for a pose IK cannot solve. Out of reach or beyond the limits, its help
+/// names the nearest pose with the same orientation that the arm reaches within its limits.
+fn ik_diagnostic(e: &IkError, ctx: &Unsolved<'_>, advisor: &mut Advisor) -> Diagnostic {
+    let Unsolved {
+        robot,
+        point,
+        pose,
+        from,
+        what,
+    } = *ctx;
     let shown = crate::lang::value::Value::Pose(*pose).to_string();
+    let mut suggest = || advisor.suggestion(robot, pose, from, point.span);
     match e {
-        IkError::OutOfReach { failure, by_mm } => Diagnostic::error(
-            Code::Reach,
-            point.span,
-            format!("the arm cannot reach this {what}"),
-        )
-        .label(e.to_string())
-        .help(match failure {
-            crate::robot::ReachFailure::TooFar => format!(
-                "{shown} is {by_mm:.1} mm out of reach; bring it closer to the shoulder, or \
-                 change its orientation"
-            ),
-            crate::robot::ReachFailure::TooClose => format!(
-                "{shown} is {by_mm:.1} mm too close to the shoulder; move it away, or change \
-                 its orientation"
-            ),
-            _ => format!(
-                "{shown} puts the wrist centre {by_mm:.1} mm too close to joint 1's axis; move \
-                 it sideways, or change its orientation"
-            ),
-        }),
+        IkError::OutOfReach { failure, by_mm } => {
+            let by = mm_text(*by_mm);
+            let (what_is, otherwise) = match failure {
+                ReachFailure::TooFar => (
+                    format!("{shown} is {by} mm out of reach"),
+                    "bring it closer to the shoulder, or change its orientation",
+                ),
+                ReachFailure::TooClose => (
+                    format!("{shown} is {by} mm too close to the shoulder"),
+                    "move it away, or change its orientation",
+                ),
+                ReachFailure::Beyond => (
+                    format!(
+                        "{shown} is {by} mm farther from the shoulder than the arm reaches \
+                         (lengths are in mm)"
+                    ),
+                    "bring it within reach",
+                ),
+                _ => (
+                    format!("{shown} puts the wrist centre {by} mm too close to joint 1's axis"),
+                    "move it sideways, or change its orientation",
+                ),
+            };
+            let how = suggest().unwrap_or_else(|| otherwise.to_string());
+            Diagnostic::error(
+                Code::Reach,
+                point.span,
+                format!("the arm cannot reach this {what}"),
+            )
+            .label(e.to_string())
+            .help(format!("{what_is}; {how}"))
+        }
         IkError::NotFinite => Diagnostic::error(
             Code::Reach,
             point.span,
@@ -383,11 +468,17 @@ fn ik_diagnostic(e: &IkError, point: &Waypoint, pose: &Pose, what: &str) -> Diag
             format!("no joint solution for this {what} within the limits"),
         )
         .label(format!("closest is branch {branch}"))
-        .help(format!(
-            "joint {joint} would need {:.1} deg; its limit is {} deg",
-            rad_to_deg(*needed),
-            short(rad_to_deg(*limit))
-        )),
+        .help({
+            let need = format!(
+                "joint {joint} would need {:.1} deg; its limit is {} deg",
+                rad_to_deg(*needed),
+                short(rad_to_deg(*limit))
+            );
+            match suggest() {
+                Some(how) => format!("{need}; {how}"),
+                None => need,
+            }
+        }),
         IkError::BranchUnavailable {
             wanted,
             miss,

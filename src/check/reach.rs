@@ -1,0 +1,250 @@
+//! Help for a target the arm cannot take: the nearest pose with the same orientation that it
+//! reaches within its limits (searched by [`Robot::nearest_reachable`], which solves the pose it
+//! names again), and which way to move the target; and the note for a target reached only by
+//! swinging joint 1 round behind the arm.
+
+use std::collections::HashMap;
+
+use nalgebra::Vector3;
+
+use crate::diagnostic::{Code, Diagnostic, MAX_PER_PLACE};
+use crate::geometry::{Pose, rad_to_deg};
+use crate::lang::mission::Waypoint;
+use crate::lang::source::Span;
+use crate::lang::value::{Value, short};
+use crate::robot::{IkSolutions, Joints, Nearest, Robot, Wanted, mm_text};
+
+/// At most this many nearest-pose searches in one check (each takes a few milliseconds): a
+/// script with more unreachable targets than this gets the plain help for the rest.
+const MAX_SEARCHES: usize = 32;
+
+/// A component of a move shorter than this (mm), or than [`MINOR_SHARE`] of the largest, is
+/// left out of the words saying which way to move (the pose named is exact).
+const MINOR_MM: f64 = 0.5;
+/// See [`MINOR_MM`].
+const MINOR_SHARE: f64 = 0.2;
+
+/// The searches one check may still spend, and where it spent them.
+pub(super) struct Advisor {
+    /// The table's height, if the scene has one: poses suggested stay above it.
+    floor: Option<f64>,
+    /// Searches left.
+    left: usize,
+    /// Searches made per target span (a target in a loop is reported at most
+    /// [`MAX_PER_PLACE`] times, so more searches for it would be thrown away).
+    per_place: HashMap<(u32, u32, u32), usize>,
+}
+
+impl Advisor {
+    /// An advisor for a scene whose table is at `floor`, if it has one.
+    pub(super) fn new(floor: Option<f64>) -> Advisor {
+        Advisor {
+            floor,
+            left: MAX_SEARCHES,
+            per_place: HashMap::new(),
+        }
+    }
+
+    /// The nearest pose to `pose` with its orientation that `robot` reaches within its limits
+    /// (facing it, if `facing`), coming from `from`: `None` when the search budget for the
+    /// check or for this place is spent, `Some(None)` when no position has one.
+    fn nearest(
+        &mut self,
+        robot: &Robot,
+        pose: &Pose,
+        from: &Joints,
+        facing: bool,
+        span: Span,
+    ) -> Option<Option<Nearest>> {
+        let place = self.per_place.entry((span.file.0, span.start, span.end)).or_insert(0);
+        if self.left == 0 || *place >= MAX_PER_PLACE {
+            return None;
+        }
+        *place += 1;
+        self.left -= 1;
+        let wanted = Wanted {
+            from: *from,
+            floor: self.floor,
+            facing,
+        };
+        Some(robot.nearest_reachable(pose, &wanted))
+    }
+
+    /// The clause of a help that names the nearest pose the arm reaches within its limits and
+    /// which way to move, e.g. `the nearest pose with this orientation that the arm reaches
+    /// within its limits is p(238, 0, 250, 180, 0, -90): move it 38.0 mm away from the base`;
+    /// `None` once the budget is spent.
+    pub(super) fn suggestion(
+        &mut self,
+        robot: &Robot,
+        pose: &Pose,
+        from: &Joints,
+        span: Span,
+    ) -> Option<String> {
+        let found = self.nearest(robot, pose, from, false, span)?;
+        let above = if self.floor.is_some() {
+            ", above the table,"
+        } else {
+            ""
+        };
+        Some(match found {
+            Some(n) => {
+                let back = if robot.reaches_back(n.solution.branch, n.solution.singular) {
+                    format!(
+                        " (reaching back over the shoulder, on branch {})",
+                        n.solution.branch
+                    )
+                } else {
+                    String::new()
+                };
+                format!(
+                    "the nearest pose with this orientation{above} that the arm reaches within \
+                     its limits is {}{back}: move it {}",
+                    Value::Pose(n.pose),
+                    way(&pose.translation.vector, &n.pose.translation.vector)
+                )
+            }
+            None => format!(
+                "no position{above} is within the arm's reach and limits with this \
+                 orientation: change the orientation"
+            ),
+        })
+    }
+
+    /// The warning for a joint-move target whose only solutions within the limits reach back
+    /// over the shoulder, when the arm comes from a state facing its targets: joint 1 swings
+    /// round behind the arm, and a line from there stays on that branch. `None` when that is
+    /// not the case.
+    pub(super) fn swing_behind(
+        &mut self,
+        robot: &Robot,
+        point: &Waypoint,
+        pose: &Pose,
+        from: &Joints,
+        solutions: &IkSolutions,
+        what: &str,
+    ) -> Option<Diagnostic> {
+        let (start, start_singular) = robot.branch_of(from);
+        let behind = solutions
+            .iter()
+            .all(|s| robot.reaches_back(s.branch, s.singular));
+        if !behind || robot.reaches_back(start, start_singular) {
+            return None;
+        }
+        let chosen = solutions.nearest(robot, from)?;
+        let branch = chosen.branch;
+        let d = Diagnostic::warning(
+            Code::Branch,
+            point.span,
+            format!("the arm reaches this {what} only by swinging joint 1 round behind it"),
+        )
+        .label(format!(
+            "joint 1 turns from {} to {} deg: on branch {branch}, reaching back over the shoulder",
+            short(rad_to_deg(from[0]).round()),
+            short(rad_to_deg(chosen.joints[0]).round())
+        ));
+        let conf = format!("conf({})", branch.to_string().replace('/', ", "));
+        let facing = match self.nearest(robot, pose, from, true, point.span) {
+            Some(Some(n)) => format!(
+                "; facing it, the nearest pose with this orientation is {}: move it {}",
+                Value::Pose(n.pose),
+                way(&pose.translation.vector, &n.pose.translation.vector)
+            ),
+            Some(None) | None => String::new(),
+        };
+        Some(d.help(format!(
+            "a line from here stays on this branch, and what is near the target may be out of \
+             its reach{facing}; if this is meant, say so with `{conf}`"
+        )))
+    }
+}
+
+/// Which way `to` lies from `from`, in words a student can follow at the arm: towards or away
+/// from the base (horizontally), up or down, and round the base, with the distances, e.g.
+/// `38.0 mm away from the base and 12.5 mm up`. Components too small to matter next to the
+/// largest are left out.
+pub(super) fn way(from: &Vector3<f64>, to: &Vector3<f64>) -> String {
+    let d = to - from;
+    let horizontal = Vector3::new(d.x, d.y, 0.0);
+    let r = from.x.hypot(from.y);
+    // Outward from the base axis at the target; on the axis, the way the move goes.
+    let out = if r > 1e-9 {
+        Vector3::new(from.x / r, from.y / r, 0.0)
+    } else {
+        horizontal.try_normalize(1e-12).unwrap_or_else(Vector3::x)
+    };
+    let radial = horizontal.dot(&out);
+    let round = out.x * d.y - out.y * d.x;
+    let largest = radial.abs().max(round.abs()).max(d.z.abs());
+    let matters = |v: f64| v.abs() >= MINOR_MM && v.abs() >= MINOR_SHARE * largest;
+    let mut parts = Vec::new();
+    if matters(radial) {
+        let side = if radial < 0.0 {
+            "towards the base"
+        } else {
+            "away from the base"
+        };
+        parts.push(format!("{} mm {side}", mm_text(radial.abs())));
+    }
+    if matters(d.z) {
+        let side = if d.z > 0.0 { "up" } else { "down" };
+        parts.push(format!("{} mm {side}", mm_text(d.z.abs())));
+    }
+    if matters(round) {
+        let side = if round > 0.0 {
+            "anticlockwise"
+        } else {
+            "clockwise"
+        };
+        parts.push(format!(
+            "{} mm round the base ({side}, seen from above)",
+            mm_text(round.abs())
+        ));
+    }
+    match parts.len() {
+        0 => "less than a millimetre".to_string(),
+        1 => parts.remove(0),
+        _ => {
+            let last = parts.pop().unwrap_or_default();
+            format!("{} and {last}", parts.join(", "))
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_way_to_move_names_the_components_that_matter() {
+        let at = Vector3::new(200.0, 0.0, 250.0);
+        assert_eq!(
+            way(&at, &Vector3::new(238.0, 0.0, 250.0)),
+            "38.0 mm away from the base"
+        );
+        assert_eq!(
+            way(&at, &Vector3::new(162.0, 0.0, 238.0)),
+            "38.0 mm towards the base and 12.0 mm down"
+        );
+        // Round the base, anticlockwise seen from above, is +y at +x.
+        assert_eq!(
+            way(&at, &Vector3::new(200.0, 30.0, 280.0)),
+            "30.0 mm up and 30.0 mm round the base (anticlockwise, seen from above)"
+        );
+        // A small part next to a large one is left out.
+        assert_eq!(
+            way(&at, &Vector3::new(100.0, 3.0, 250.0)),
+            "100.0 mm towards the base"
+        );
+        // Behind the base, towards it is +x.
+        assert_eq!(
+            way(&Vector3::new(-300.0, 0.0, 0.0), &Vector3::new(-250.0, 0.0, 0.0)),
+            "50.0 mm towards the base"
+        );
+        assert_eq!(way(&at, &at), "less than a millimetre");
+        assert_eq!(
+            way(&Vector3::new(1e308, 0.0, 200.0), &Vector3::new(600.0, 0.0, 200.0)),
+            "1.00e308 mm towards the base"
+        );
+    }
+}
