@@ -8,6 +8,8 @@ mod output;
 mod plan;
 mod plot;
 pub(crate) mod progress;
+mod reach;
+mod reach_plot;
 mod repl;
 mod run;
 mod samples;
@@ -33,6 +35,9 @@ enum Command {
     /// Inverse kinematics: every joint solution within limits for a tool pose (mm, deg).
     #[command(allow_negative_numbers = true)]
     Ik(kinematics::IkArgs),
+    /// Where the tool can be with one orientation (default: the cup pointing down): a top view
+    /// at one height and a side view through the base, as a summary, JSON or an SVG picture.
+    Reach(reach::ReachArgs),
     /// Check task scripts: syntax, names, units, reach and joint limits, then plan them and
     /// check every millisecond of the plan for limits, line fidelity and collisions.
     Check(check::CheckArgs),
@@ -88,6 +93,7 @@ pub fn run() -> ExitCode {
     let result = match &cli.command {
         Command::Fk(args) => kinematics::fk(args),
         Command::Ik(args) => kinematics::ik(args),
+        Command::Reach(args) => reach::run(args),
         Command::Check(args) => check::run(args),
         Command::Plan(args) => plan::run(args),
         Command::Run(args) => run::run(args),

@@ -69,8 +69,8 @@ pub(crate) fn run(args: &SimArgs) -> Result<(), Failure> {
     })
 }
 
-/// The scene of a script, which must elaborate without errors.
-fn load_scene(path: &std::path::Path, robot: &Robot) -> Result<Scene, Failure> {
+/// The scene of a script, which must elaborate without errors (also `arm reach --scene`).
+pub(super) fn load_scene(path: &std::path::Path, robot: &Robot) -> Result<Scene, Failure> {
     let loaded = crate::lang::load(path, &super::FsLoader, robot)
         .map_err(|e| super::unreadable(path, &e))?;
     if loaded.diagnostics.has_errors() {
@@ -83,7 +83,8 @@ fn load_scene(path: &std::path::Path, robot: &Robot) -> Result<Scene, Failure> {
         );
         eprint!("{text}");
         eprintln!(
-            "error: --scene {}: the script has errors (see above), so its scene is not sure; fix              them, or put the scene statements in a file of their own",
+            "error: --scene {}: the script has errors (see above), so its scene is not sure; fix \
+             them, or put the scene statements in a file of their own",
             path.display()
         );
         return Err(Failure::Usage);
