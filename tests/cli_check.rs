@@ -65,9 +65,12 @@ fn json_is_one_object_with_the_contract_fields() {
     assert_eq!(d["line"], 1);
     assert_eq!(d["column"], 7);
     assert!(d["message"].as_str().unwrap().contains("within the limits"));
-    assert_eq!(
-        d["help"],
-        "joint 2 would need 105.6 deg; its limit is 90 deg"
+    // The help says what the joint would need, then names the nearest pose within the limits.
+    let help = d["help"].as_str().expect("a help");
+    assert!(
+        help.starts_with("joint 2 would need 105.6 deg; its limit is 90 deg; the nearest pose")
+            && help.contains("p(93, 94, 147, 0, 0, 0)"),
+        "{help}"
     );
     let out = arm(&["check", "scripts/lab5_stack.arm", "--format", "json"]);
     assert_eq!(code(&out), 0);

@@ -492,6 +492,59 @@ fn joint_one_beyond_half_a_turn_has_wrapped_copies() {
 }
 
 #[test]
+fn coordinates_of_any_size_are_out_of_reach_in_mm_never_nan() {
+    // p(1e308, 0, 200, ...) once overflowed to NaN in the reach test and came out as a joint 3
+    // limit. Every size of coordinate, up to the largest f64, on every axis and mixed.
+    let robot = Robot::zju1();
+    let ball = robot.reach_ball();
+    for magnitude in [1.1e6, 1e9, 1e15, 1e100, 1e200, 1e300, 1e308, f64::MAX] {
+        for position in [
+            [magnitude, 0.0, 200.0],
+            [0.0, -magnitude, 0.0],
+            [300.0, 0.0, magnitude],
+            [-magnitude, magnitude, -magnitude],
+        ] {
+            for euler in [
+                [PI, 0.0, -FRAC_PI_2],
+                [0.0, FRAC_PI_2, 0.0],
+                [0.3, -0.2, 1.0],
+            ] {
+                let pose = pose_from_xyz_euler(position, euler);
+                let (failure, by_mm) = match robot.ik_nearest(&pose, &Joints::zeros()) {
+                    Err(IkError::OutOfReach { failure, by_mm }) => (failure, by_mm),
+                    other => panic!("{position:?} {euler:?}: {other:?}"),
+                };
+                assert_eq!(failure, ReachFailure::Beyond);
+                // How much farther than the ball, to rounding (or saturated at the largest f64).
+                let distance = Vector3::from(position) - ball.centre;
+                let expected = (distance.amax() * (distance / distance.amax()).norm())
+                    .min(f64::MAX)
+                    - ball.radius;
+                assert!(
+                    by_mm.is_finite() && (by_mm - expected).abs() <= 1e-12 * expected,
+                    "{position:?}: {by_mm} vs {expected}"
+                );
+                let message = robot.ik(&pose).unwrap_err().to_string();
+                assert!(
+                    message.contains("mm farther from the shoulder") && !message.contains("NaN"),
+                    "{message}"
+                );
+                assert!(robot.ik_report(&pose, &Joints::zeros()).is_ok());
+            }
+        }
+    }
+    // Up to a kilometre away the closed form still says how much the arm would have to stretch.
+    let far = pose_from_xyz_euler([9.9e5, 0.0, 0.0], [PI, 0.0, 0.0]);
+    match robot.ik(&far) {
+        Err(IkError::OutOfReach {
+            failure: ReachFailure::TooFar,
+            by_mm,
+        }) => assert!(by_mm > 9.8e5 && by_mm < 9.9e5, "{by_mm}"),
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
 fn non_finite_pose_is_an_error_not_nan() {
     let robot = Robot::zju1();
     let pose = pose_from_xyz_euler([f64::NAN, 0.0, 0.0], [0.0, 0.0, 0.0]);

@@ -13,6 +13,7 @@
 mod cli_check;
 mod cli_kinematics;
 mod cli_plan;
+mod cli_reach;
 mod collision;
 mod common;
 mod corpus;
