@@ -56,7 +56,10 @@ impl Advisor {
         facing: bool,
         span: Span,
     ) -> Option<Option<Nearest>> {
-        let place = self.per_place.entry((span.file.0, span.start, span.end)).or_insert(0);
+        let place = self
+            .per_place
+            .entry((span.file.0, span.start, span.end))
+            .or_insert(0);
         if self.left == 0 || *place >= MAX_PER_PLACE {
             return None;
         }
@@ -146,16 +149,28 @@ impl Advisor {
         let conf = format!("conf({})", branch.to_string().replace('/', ", "));
         let facing = match self.nearest(robot, pose, from, true, point.span) {
             Some(Some(n)) => format!(
-                "; facing it, the nearest pose with this orientation is {}: move it {}",
+                "facing it, the nearest pose with this orientation is {}: move it {}",
                 Value::Pose(n.pose),
                 way(&pose.translation.vector, &n.pose.translation.vector)
             ),
             Some(None) | None => String::new(),
         };
-        Some(d.help(format!(
-            "a line from here stays on this branch, and what is near the target may be out of \
-             its reach{facing}; if this is meant, say so with `{conf}`"
-        )))
+        let help = if what == "target" {
+            let facing = if facing.is_empty() {
+                facing
+            } else {
+                format!("; {facing}")
+            };
+            format!(
+                "a line from here stays on this branch, and what is near the target may be out \
+                 of its reach{facing}; if this is meant, say so with `{conf}`"
+            )
+        } else if facing.is_empty() {
+            format!("the joint move swings round behind the arm to pass this {what}")
+        } else {
+            format!("the joint move swings round behind the arm to pass this {what}; {facing}")
+        };
+        Some(d.help(help))
     }
 }
 
@@ -164,6 +179,10 @@ impl Advisor {
 /// `38.0 mm away from the base and 12.5 mm up`. Components too small to matter next to the
 /// largest are left out.
 pub(super) fn way(from: &Vector3<f64>, to: &Vector3<f64>) -> String {
+    // Worked out in units of the largest coordinate, so that no product or sum overflows for a
+    // target near the largest `f64`; the distances are scaled back (saturating) at the end.
+    let scale = from.amax().max(to.amax()).max(1.0);
+    let (from, to) = (from / scale, to / scale);
     let d = to - from;
     let horizontal = Vector3::new(d.x, d.y, 0.0);
     let r = from.x.hypot(from.y);
@@ -173,9 +192,11 @@ pub(super) fn way(from: &Vector3<f64>, to: &Vector3<f64>) -> String {
     } else {
         horizontal.try_normalize(1e-12).unwrap_or_else(Vector3::x)
     };
-    let radial = horizontal.dot(&out);
-    let round = out.x * d.y - out.y * d.x;
-    let largest = radial.abs().max(round.abs()).max(d.z.abs());
+    let back = |v: f64| (v * scale).clamp(-f64::MAX, f64::MAX);
+    let radial = back(horizontal.dot(&out));
+    let round = back(out.x * d.y - out.y * d.x);
+    let rise = back(d.z);
+    let largest = radial.abs().max(round.abs()).max(rise.abs());
     let matters = |v: f64| v.abs() >= MINOR_MM && v.abs() >= MINOR_SHARE * largest;
     let mut parts = Vec::new();
     if matters(radial) {
@@ -186,9 +207,9 @@ pub(super) fn way(from: &Vector3<f64>, to: &Vector3<f64>) -> String {
         };
         parts.push(format!("{} mm {side}", mm_text(radial.abs())));
     }
-    if matters(d.z) {
-        let side = if d.z > 0.0 { "up" } else { "down" };
-        parts.push(format!("{} mm {side}", mm_text(d.z.abs())));
+    if matters(rise) {
+        let side = if rise > 0.0 { "up" } else { "down" };
+        parts.push(format!("{} mm {side}", mm_text(rise.abs())));
     }
     if matters(round) {
         let side = if round > 0.0 {
@@ -238,13 +259,29 @@ mod tests {
         );
         // Behind the base, towards it is +x.
         assert_eq!(
-            way(&Vector3::new(-300.0, 0.0, 0.0), &Vector3::new(-250.0, 0.0, 0.0)),
+            way(
+                &Vector3::new(-300.0, 0.0, 0.0),
+                &Vector3::new(-250.0, 0.0, 0.0)
+            ),
             "50.0 mm towards the base"
         );
         assert_eq!(way(&at, &at), "less than a millimetre");
         assert_eq!(
-            way(&Vector3::new(1e308, 0.0, 200.0), &Vector3::new(600.0, 0.0, 200.0)),
+            way(
+                &Vector3::new(1e308, 0.0, 200.0),
+                &Vector3::new(600.0, 0.0, 200.0)
+            ),
             "1.00e308 mm towards the base"
+        );
+        // Near the largest number: no part overflows into nonsense (the horizontal part, 2.4e308,
+        // is more than a number holds, and says so).
+        let huge = 1.7e308;
+        assert_eq!(
+            way(
+                &Vector3::new(-huge, huge, -huge),
+                &Vector3::new(-275.0, 274.0, 30.0)
+            ),
+            "over 1.79e308 mm towards the base and 1.70e308 mm up"
         );
     }
 }

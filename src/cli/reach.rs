@@ -117,7 +117,14 @@ pub(crate) fn run(args: &ReachArgs) -> Result<(), Failure> {
         None => Scene::default(),
     };
     let z = args.z.unwrap_or(LAB_CARRY_HEIGHT_MM);
-    let map = compute(&robot, orientation_deg, z, args.step, scene, args.scene.is_some());
+    let map = compute(
+        &robot,
+        orientation_deg,
+        z,
+        args.step,
+        scene,
+        args.scene.is_some(),
+    );
     if let Some(path) = &args.plot {
         let svg = super::reach_plot::draw(&map, &robot).map_err(|e| {
             eprintln!("error: cannot draw the picture: {e}");

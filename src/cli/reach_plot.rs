@@ -54,7 +54,10 @@ pub(crate) fn draw(map: &ReachMap, robot: &Robot) -> Result<String, String> {
             super::output::compact(map.z, 3),
             match table {
                 Some(z) if map.scene_given => {
-                    format!(" ({} mm above the table)", super::output::compact(map.z - z, 3))
+                    format!(
+                        " ({} mm above the table)",
+                        super::output::compact(map.z - z, 3)
+                    )
                 }
                 _ => String::new(),
             }
@@ -106,6 +109,8 @@ fn panel(
         .y_desc(y_name)
         .x_labels(9)
         .y_labels(9)
+        .x_label_formatter(&|v| format!("{v:.0}"))
+        .y_label_formatter(&|v| format!("{v:.0}"))
         .light_line_style(WHITE.mix(0.0))
         .bold_line_style(BLACK.mix(0.08))
         .label_style(("sans-serif", 12))
@@ -194,9 +199,6 @@ fn draw_base(chart: &mut Chart<'_, '_>, side: Side, robot: &Robot) -> Result<(),
             }
         }
     }
-    chart
-        .draw_series([Text::new("base", (8.0, 8.0), ("sans-serif", 12))])
-        .map_err(|e| e.to_string())?;
     Ok(())
 }
 
@@ -322,7 +324,12 @@ fn draw_scene(chart: &mut Chart<'_, '_>, side: Side, scene: &Scene, z: f64) -> R
 /// The colour key, and a line on what the scene outlines mean.
 fn draw_legend(area: &DrawingArea<SVGBackend<'_>, Shift>, map: &ReachMap) -> Result<(), String> {
     let mut x = 70;
-    for kind in [Reach::Facing, Reach::ReachingBack, Reach::BeyondLimits, Reach::OutOfReach] {
+    for kind in [
+        Reach::Facing,
+        Reach::ReachingBack,
+        Reach::BeyondLimits,
+        Reach::OutOfReach,
+    ] {
         let fill = colour(kind).unwrap_or(WHITE);
         area.draw(&Rectangle::new([(x, 20), (x + 22, 40)], fill.filled()))
             .map_err(|e| e.to_string())?;

@@ -148,9 +148,7 @@ impl GridPlane {
 
     /// The position of a cell.
     pub fn at(&self, column: usize, row: usize) -> Vector3<f64> {
-        self.origin
-            + self.across * (column as f64 * self.step)
-            + self.up * (row as f64 * self.step)
+        self.origin + self.across * (column as f64 * self.step) + self.up * (row as f64 * self.step)
     }
 }
 
@@ -424,15 +422,29 @@ impl Search<'_> {
         inside: &Vector3<f64>,
         aim: &Vector3<f64>,
     ) -> Option<(Vector3<f64>, IkSolution)> {
-        let inward = (inside - p).try_normalize(1e-9).unwrap_or_else(Vector3::zeros);
+        let inward = (inside - p)
+            .try_normalize(1e-9)
+            .unwrap_or_else(Vector3::zeros);
         for k in 0..=4 {
             let q = p + inward * f64::from(k);
             let mut corners: Vec<Vector3<f64>> = (0..8)
                 .map(|bits| {
                     Vector3::new(
-                        if bits & 1 == 0 { q.x.floor() } else { q.x.ceil() },
-                        if bits & 2 == 0 { q.y.floor() } else { q.y.ceil() },
-                        if bits & 4 == 0 { q.z.floor() } else { q.z.ceil() },
+                        if bits & 1 == 0 {
+                            q.x.floor()
+                        } else {
+                            q.x.ceil()
+                        },
+                        if bits & 2 == 0 {
+                            q.y.floor()
+                        } else {
+                            q.y.ceil()
+                        },
+                        if bits & 4 == 0 {
+                            q.z.floor()
+                        } else {
+                            q.z.ceil()
+                        },
                     )
                 })
                 .collect();
@@ -504,7 +516,9 @@ mod tests {
         let mut state: u64 = 7;
         for _ in 0..2000 {
             let q = Joints::from_fn(|i, _| {
-                state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
+                state = state
+                    .wrapping_mul(6_364_136_223_846_793_005)
+                    .wrapping_add(1);
                 let unit = (state >> 11) as f64 / (1u64 << 53) as f64;
                 let l = robot.limits()[i];
                 l.min + unit * (l.max - l.min)
@@ -522,9 +536,15 @@ mod tests {
         // The lab's point A: one solution, facing it.
         assert_eq!(robot.reach_at(&down(370.0, -90.0, 115.0)), Reach::Facing);
         // Close to the base with the cup down: only reaching back over the shoulder.
-        assert_eq!(robot.reach_at(&down(150.0, 0.0, 100.0)), Reach::ReachingBack);
+        assert_eq!(
+            robot.reach_at(&down(150.0, 0.0, 100.0)),
+            Reach::ReachingBack
+        );
         // Joint 3 would need 126 deg.
-        assert_eq!(robot.reach_at(&down(200.0, 0.0, 250.0)), Reach::BeyondLimits);
+        assert_eq!(
+            robot.reach_at(&down(200.0, 0.0, 250.0)),
+            Reach::BeyondLimits
+        );
         assert_eq!(robot.reach_at(&down(900.0, 0.0, 100.0)), Reach::OutOfReach);
         assert_eq!(robot.reach_at(&down(1e308, 0.0, 100.0)), Reach::OutOfReach);
     }
@@ -576,7 +596,10 @@ mod tests {
         }
         // At the lab's carrying height the ring runs from about 255 to 430 mm (A and B, 381 and
         // 407 mm out, lie in it).
-        assert!(inner > 200.0 && outer < 500.0 && outer - inner > 100.0, "{inner} {outer}");
+        assert!(
+            inner > 200.0 && outer < 500.0 && outer - inner > 100.0,
+            "{inner} {outer}"
+        );
         // Every cell between the two radii (off its edges by a cell) is reachable facing it.
         for row in 0..plane.rows {
             for column in 0..plane.columns {
@@ -667,7 +690,10 @@ mod tests {
         ] {
             let found = robot.nearest_reachable(&target, &any()).expect("a pose");
             assert!(robot.ball_holds(&found.pose));
-            assert!(found.distance.is_finite() && found.distance > 1e11, "{found:?}");
+            assert!(
+                found.distance.is_finite() && found.distance > 1e11,
+                "{found:?}"
+            );
         }
         let nan = pose_from_xyz_euler([f64::NAN, 0.0, 0.0], [0.0, 0.0, 0.0]);
         assert!(robot.nearest_reachable(&nan, &any()).is_none());

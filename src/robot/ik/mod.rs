@@ -204,12 +204,15 @@ fn reach_message(failure: ReachFailure, by_mm: f64) -> String {
 }
 
 /// A distance in mm for a message: one decimal, or in exponent form when it is too large to
-/// read as digits (`1.00e308`).
+/// read as digits (`1.00e308`); a distance saturated at the largest `f64` (or infinite) is
+/// `over 1.79e308`.
 pub fn mm_text(mm: f64) -> String {
     if mm.abs() < 1e7 {
         format!("{mm:.1}")
-    } else {
+    } else if mm.abs() < f64::MAX {
         format!("{mm:.2e}")
+    } else {
+        format!("{}over 1.79e308", if mm < 0.0 { "-" } else { "" })
     }
 }
 
