@@ -24,6 +24,16 @@ const MINOR_MM: f64 = 0.5;
 /// See [`MINOR_MM`].
 const MINOR_SHARE: f64 = 0.2;
 
+/// What a nearest-pose search gave.
+enum Searched {
+    /// The budget for the check or for this place is spent: not searched.
+    Spent,
+    /// No position has a solution.
+    Nowhere,
+    /// The nearest pose.
+    Found(Nearest),
+}
+
 /// The searches one check may still spend, and where it spent them.
 pub(super) struct Advisor {
     /// The table's height, if the scene has one: poses suggested stay above it.
@@ -46,8 +56,8 @@ impl Advisor {
     }
 
     /// The nearest pose to `pose` with its orientation that `robot` reaches within its limits
-    /// (facing it, if `facing`), coming from `from`: `None` when the search budget for the
-    /// check or for this place is spent, `Some(None)` when no position has one.
+    /// (facing it, if `facing`), coming from `from`, unless the search budget for the check or
+    /// for this place is spent.
     fn nearest(
         &mut self,
         robot: &Robot,
@@ -55,13 +65,13 @@ impl Advisor {
         from: &Joints,
         facing: bool,
         span: Span,
-    ) -> Option<Option<Nearest>> {
+    ) -> Searched {
         let place = self
             .per_place
             .entry((span.file.0, span.start, span.end))
             .or_insert(0);
         if self.left == 0 || *place >= MAX_PER_PLACE {
-            return None;
+            return Searched::Spent;
         }
         *place += 1;
         self.left -= 1;
@@ -70,7 +80,10 @@ impl Advisor {
             floor: self.floor,
             facing,
         };
-        Some(robot.nearest_reachable(pose, &wanted))
+        match robot.nearest_reachable(pose, &wanted) {
+            Some(n) => Searched::Found(n),
+            None => Searched::Nowhere,
+        }
     }
 
     /// The clause of a help that names the nearest pose the arm reaches within its limits and
@@ -84,7 +97,11 @@ impl Advisor {
         from: &Joints,
         span: Span,
     ) -> Option<String> {
-        let found = self.nearest(robot, pose, from, false, span)?;
+        let found = match self.nearest(robot, pose, from, false, span) {
+            Searched::Spent => return None,
+            Searched::Nowhere => None,
+            Searched::Found(n) => Some(n),
+        };
         let above = if self.floor.is_some() {
             ", above the table,"
         } else {
@@ -148,12 +165,12 @@ impl Advisor {
         ));
         let conf = format!("conf({})", branch.to_string().replace('/', ", "));
         let facing = match self.nearest(robot, pose, from, true, point.span) {
-            Some(Some(n)) => format!(
+            Searched::Found(n) => format!(
                 "facing it, the nearest pose with this orientation is {}: move it {}",
                 Value::Pose(n.pose),
                 way(&pose.translation.vector, &n.pose.translation.vector)
             ),
-            Some(None) | None => String::new(),
+            Searched::Nowhere | Searched::Spent => String::new(),
         };
         let help = if what == "target" {
             let facing = if facing.is_empty() {

@@ -213,58 +213,66 @@ fn draw_table(
     if side == Side::Top {
         return Ok(());
     }
-    match map.scene.table {
-        Some((z, _)) => {
-            let band_bottom = bottom.min(z);
-            chart
-                .draw_series([Rectangle::new(
-                    [(x0, band_bottom), (x1, z)],
-                    TABLE.mix(0.18).filled(),
-                )])
-                .map_err(|e| e.to_string())?;
-            chart
-                .draw_series([PathElement::new(
-                    vec![(x0, z), (x1, z)],
-                    TABLE.stroke_width(2),
-                )])
-                .map_err(|e| e.to_string())?;
-            chart
-                .draw_series([Text::new(
-                    format!("table, z = {}", super::output::compact(z, 3)),
-                    (x1 - 150.0, z - 20.0),
-                    ("sans-serif", 12).into_font().color(&TABLE),
-                )])
-                .map_err(|e| e.to_string())?;
-        }
-        None => {
-            chart
-                .draw_series([PathElement::new(
-                    vec![(x0, 0.0), (x1, 0.0)],
-                    TABLE.stroke_width(1),
-                )])
-                .map_err(|e| e.to_string())?;
-            chart
-                .draw_series([Text::new(
-                    "z = 0: the plane the arm stands on (no table declared)",
-                    (x0 + 10.0, -20.0),
-                    ("sans-serif", 12).into_font().color(&TABLE),
-                )])
-                .map_err(|e| e.to_string())?;
-        }
+    if let Some((z, _)) = map.scene.table {
+        let band_bottom = bottom.min(z);
+        chart
+            .draw_series([Rectangle::new(
+                [(x0, band_bottom), (x1, z)],
+                TABLE.mix(0.18).filled(),
+            )])
+            .map_err(|e| e.to_string())?;
+        chart
+            .draw_series([PathElement::new(
+                vec![(x0, z), (x1, z)],
+                TABLE.stroke_width(2),
+            )])
+            .map_err(|e| e.to_string())?;
+        chart
+            .draw_series([Text::new(
+                format!("table, z = {}", super::output::compact(z, 3)),
+                (x1 - 150.0, z - 20.0),
+                ("sans-serif", 12).into_font().color(&TABLE),
+            )])
+            .map_err(|e| e.to_string())?;
+    } else {
+        chart
+            .draw_series([PathElement::new(
+                vec![(x0, 0.0), (x1, 0.0)],
+                TABLE.stroke_width(1),
+            )])
+            .map_err(|e| e.to_string())?;
+        chart
+            .draw_series([Text::new(
+                "z = 0: the plane the arm stands on (no table declared)",
+                (x0 + 10.0, -20.0),
+                ("sans-serif", 12).into_font().color(&TABLE),
+            )])
+            .map_err(|e| e.to_string())?;
     }
     Ok(())
+}
+
+/// A box of the scene as drawn: its name, its footprint's corners, its bottom and top.
+struct SceneBox {
+    name: String,
+    corners: Vec<(f64, f64)>,
+    heights: (f64, f64),
 }
 
 /// Obstacles and blocks: footprints in the top view (solid where the box spans the view's
 /// height, dashed otherwise), outlines seen from the side in the side view.
 fn draw_scene(chart: &mut Chart<'_, '_>, side: Side, scene: &Scene, z: f64) -> Result<(), String> {
-    let mut boxes: Vec<(String, Vec<(f64, f64)>, (f64, f64))> = Vec::new();
+    let mut boxes: Vec<SceneBox> = Vec::new();
     for o in &scene.obstacles {
         let (c, h) = (o.centre, o.size * 0.5);
         let corners = [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)]
             .map(|(sx, sy)| (c.x + sx * h.x, c.y + sy * h.y))
             .to_vec();
-        boxes.push((o.name.clone(), corners, (c.z - h.z, c.z + h.z)));
+        boxes.push(SceneBox {
+            name: o.name.clone(),
+            corners,
+            heights: (c.z - h.z, c.z + h.z),
+        });
     }
     for b in &scene.blocks {
         let (h, p) = (b.size * 0.5, b.pose.translation.vector);
@@ -274,9 +282,18 @@ fn draw_scene(chart: &mut Chart<'_, '_>, side: Side, scene: &Scene, z: f64) -> R
                 (q.x, q.y)
             })
             .to_vec();
-        boxes.push((b.name.clone(), corners, (p.z, p.z + b.size.z)));
+        boxes.push(SceneBox {
+            name: b.name.clone(),
+            corners,
+            heights: (p.z, p.z + b.size.z),
+        });
     }
-    for (name, corners, (low, high)) in boxes {
+    for SceneBox {
+        name,
+        corners,
+        heights: (low, high),
+    } in boxes
+    {
         let outline: Vec<(f64, f64)> = match side {
             Side::Top => corners.clone(),
             Side::Side => {

@@ -303,10 +303,10 @@ impl Robot {
         if let Some(floor) = wanted.floor {
             start.z = start.z.max(floor);
         }
-        let (hits, spacing) = search.first_sphere(&start, &aim)?;
+        let hits = search.first_sphere(&start, &aim)?;
         let mut best: Option<(f64, Vector3<f64>, Vector3<f64>)> = None;
-        for &(_, hit) in hits.iter().take(REFINED_HITS) {
-            let refined = search.refine(hit, &aim, spacing);
+        for &(_, hit) in hits.points.iter().take(REFINED_HITS) {
+            let refined = search.refine(hit, &aim, hits.spacing);
             let gap = (refined - aim).norm();
             if best.is_none_or(|(g, ..)| gap < g) {
                 best = Some((gap, refined, hit));
@@ -322,6 +322,12 @@ impl Robot {
             distance: length(&(position - p0)),
         })
     }
+}
+
+/// The reachable points of one sphere, nearest the aim first, and the spacing of points on it.
+struct Hits {
+    points: Vec<(f64, Vector3<f64>)>,
+    spacing: f64,
 }
 
 /// One nearest-pose search: the orientation, what is wanted, and the robot's reach ball.
@@ -351,16 +357,14 @@ impl Search<'_> {
         self.solve(p).is_some()
     }
 
-    /// The reachable points of the first sphere round `centre` that has any, nearest `aim`
-    /// first, and the spacing of points on it; `None` when no sphere up to the ball's diameter
-    /// has one.
-    fn first_sphere(
-        &self,
-        centre: &Vector3<f64>,
-        aim: &Vector3<f64>,
-    ) -> Option<(Vec<(f64, Vector3<f64>)>, f64)> {
+    /// The reachable points of the first sphere round `centre` that has any; `None` when no
+    /// sphere up to the ball's diameter has one.
+    fn first_sphere(&self, centre: &Vector3<f64>, aim: &Vector3<f64>) -> Option<Hits> {
         if self.reachable(centre) {
-            return Some((vec![(0.0, *centre)], MIN_STEP_MM));
+            return Some(Hits {
+                points: vec![(0.0, *centre)],
+                spacing: MIN_STEP_MM,
+            });
         }
         let mut radius = MIN_STEP_MM;
         while radius <= 2.0 * self.ball.radius + MIN_STEP_MM {
@@ -375,7 +379,10 @@ impl Search<'_> {
                 .collect();
             if !hits.is_empty() {
                 hits.sort_by(|a, b| a.0.total_cmp(&b.0));
-                return Some((hits, spacing));
+                return Some(Hits {
+                    points: hits,
+                    spacing,
+                });
             }
             radius += (SHELL_GROWTH * radius).max(MIN_STEP_MM);
         }
@@ -569,7 +576,7 @@ mod tests {
                 }
             }
         }
-        assert!(cells.iter().any(|c| *c == Reach::Facing));
+        assert!(cells.contains(&Reach::Facing));
     }
 
     #[test]
