@@ -206,8 +206,10 @@ fn unreadable_files_are_errors_in_json_and_never_ok_in_text() {
     assert_eq!(io[0]["file"], "no/such.arm");
     let out = arm(&["check", "scripts/square.arm", "no/such.arm"]);
     let text = String::from_utf8_lossy(&out.stdout);
-    assert!(!text.contains(": ok"), "{text}");
-    assert!(text.contains("1 file could not be read"), "{text}");
+    // The file that was read is ok on its own line; the total never is.
+    let total = text.lines().last().unwrap_or("");
+    assert!(!total.contains(": ok"), "{text}");
+    assert!(total.contains("1 file could not be read"), "{text}");
     let out = arm(&["check", "tests"]);
     assert_eq!(code(&out), 2);
     assert!(out.stdout.is_empty(), "no summary for nothing read");
@@ -305,4 +307,53 @@ fn every_pass_of_a_loop_is_reported_with_its_value_up_to_three_then_counted() {
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains("╰── k = 3"), "{text}");
     assert!(text.contains("and 3 more like this here"), "{text}");
+}
+
+#[test]
+fn every_command_that_prints_json_takes_json_and_format_json() {
+    use crate::common::{arm, code, json};
+    let commands: [&[&str]; 5] = [
+        &["fk", "0", "0", "0", "0", "0", "0"],
+        &["ik", "250", "0", "200", "180", "0", "0"],
+        &["check", "scripts/square.arm"],
+        &["plan", "scripts/square.arm"],
+        &["reach", "--step", "25"],
+    ];
+    for args in commands {
+        let with = |flags: &[&str]| {
+            let all: Vec<&str> = args.iter().chain(flags).copied().collect();
+            arm(&all)
+        };
+        let (a, b) = (with(&["--json"]), with(&["--format", "json"]));
+        assert_eq!(code(&a), code(&b), "{args:?}");
+        assert_eq!(json(&a), json(&b), "{args:?}");
+        // Both at once, disagreeing, is a usage error.
+        assert_eq!(code(&with(&["--json", "--format", "text"])), 2, "{args:?}");
+    }
+    // An unreadable script: no duration (not -0.0), and the plan prints its JSON too.
+    let v = json(&arm(&["check", "--json", "no/such/file.arm"]));
+    assert!(v["duration_s"].is_null(), "{v}");
+    let out = arm(&["plan", "--format", "json", "no/such/file.arm"]);
+    assert_eq!(code(&out), 2);
+    let v = json(&out);
+    assert_eq!(v["ok"], false);
+    assert_eq!(v["diagnostics"][0]["code"], "arm::io", "{v}");
+    assert!(v["duration_s"].is_null());
+}
+
+#[test]
+fn several_files_have_a_line_each_then_the_total() {
+    let out = crate::common::arm(&["check", "scripts/square.arm", "scripts/palletize.arm"]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 3, "{text}");
+    assert!(
+        lines[0].starts_with("scripts/square.arm: ok, 9 motions"),
+        "{text}"
+    );
+    assert!(
+        lines[1].starts_with("scripts/palletize.arm: ok, 26 motions"),
+        "{text}"
+    );
+    assert!(lines[2].starts_with("2 files: ok, 35 motions"), "{text}");
 }

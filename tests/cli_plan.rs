@@ -3,6 +3,7 @@
 use std::path::PathBuf;
 
 use crate::common::{arm, code, json};
+use serde_json::json;
 
 /// A fresh path in the system's temporary folder.
 fn temp(name: &str) -> PathBuf {
@@ -308,4 +309,30 @@ fn a_csv_too_large_for_its_rate_is_refused_before_anything_is_written() {
     let out = arm(&["plan", "scripts/square.arm", "--csv", csv_arg]);
     assert_eq!(code(&out), 0, "{}", String::from_utf8_lossy(&out.stderr));
     assert!(csv.exists());
+}
+
+#[test]
+fn table_rows_say_how_a_statement_was_reached_and_what_a_log_says() {
+    let script = temp("reached.arm");
+    std::fs::write(
+        &script,
+        "proc go(k) {\n    moveJ j(10 * k, 0, 0, 0, 0, 0)\n    log \"at pass\"\n}\nfor k in 0..2 {\n    go(k)\n}\n",
+    )
+    .unwrap();
+    let out = arm(&["plan", script.to_str().unwrap()]);
+    assert_eq!(code(&out), 0, "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8_lossy(&out.stdout);
+    let rows: Vec<&str> = text.lines().filter(|l| l.contains("moveJ")).collect();
+    assert_eq!(rows.len(), 2, "{text}");
+    assert!(rows[1].ends_with("(k = 1, called at line 6)"), "{text}");
+    assert!(
+        text.contains("log: at pass  (k = 0, called at line 6)"),
+        "{text}"
+    );
+    let v = crate::common::json(&arm(&["plan", script.to_str().unwrap(), "--json"]));
+    let segments = v["segments"].as_array().unwrap();
+    let logs: Vec<_> = segments.iter().filter(|s| s["kind"] == "log").collect();
+    assert_eq!(logs.len(), 2);
+    assert_eq!(logs[0]["log"], "at pass");
+    assert_eq!(logs[0]["called_from_lines"], json!([6]));
 }

@@ -4,11 +4,11 @@
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
-use clap::{Args, ValueEnum};
+use clap::Args;
 use serde_json::json;
 
 use super::Failure;
-use super::output::{plural, print, print_json, stdout_style};
+use super::output::{OutputFormat, plural, print, print_json, stdout_style};
 use crate::diagnostic::Diagnostic;
 use crate::diagnostic::render::{render, to_json};
 use crate::lang::mission::Mission;
@@ -19,24 +19,14 @@ use crate::robot::{Joints, Robot};
 use crate::state::ArmState;
 use crate::verify::{Clearance, Report};
 
-/// Output format of `arm check`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub(crate) enum Format {
-    /// Diagnostics drawn for people, and a summary line.
-    Text,
-    /// One JSON object.
-    Json,
-}
-
 /// Arguments of `arm check`.
 #[derive(Debug, Args)]
 pub(crate) struct CheckArgs {
     /// Task scripts (`.arm`) to check.
     #[arg(required = true, value_name = "FILE")]
     files: Vec<PathBuf>,
-    /// Output format.
-    #[arg(long, value_enum, default_value_t = Format::Text)]
-    format: Format,
+    #[command(flatten)]
+    output: OutputFormat,
     /// The joint state the mission starts from (default: the zero position), in degrees,
     /// e.g. "j(0, 30, 60, 0, -30, 0)".
     #[arg(long, value_name = "JOINTS", allow_hyphen_values = true)]
@@ -45,6 +35,8 @@ pub(crate) struct CheckArgs {
 
 /// One file's result.
 pub(crate) struct FileResult {
+    /// The script, as given.
+    pub(crate) path: PathBuf,
     pub(crate) sources: SourceMap,
     /// Errors and warnings, in source order.
     pub(crate) diagnostics: Vec<Diagnostic>,
@@ -74,9 +66,10 @@ pub(crate) fn run(args: &CheckArgs) -> Result<(), Failure> {
         }
     }
     let errors: usize = results.iter().map(FileResult::errors).sum();
-    match args.format {
-        Format::Json => print_json(&json_report(&results, &unreadable))?,
-        Format::Text => print(&text_report(&args.files, &results, &unreadable))?,
+    if args.output.json() {
+        print_json(&json_report(&results, &unreadable))?;
+    } else {
+        print(&text_report(&args.files, &results, &unreadable))?;
     }
     if !unreadable.is_empty() {
         Err(Failure::Usage)
@@ -101,6 +94,7 @@ pub(crate) fn check_file(
     let suppressed = all.suppressed();
     let diagnostics = all.sorted().into_iter().cloned().collect();
     Ok(FileResult {
+        path: path.to_path_buf(),
         sources: loaded.sources,
         diagnostics,
         motions: loaded.mission.motion_count(),
@@ -141,10 +135,15 @@ impl FileResult {
 
 /// The summed duration of every file, when every file was planned.
 fn total_duration(results: &[FileResult]) -> Option<f64> {
-    results
-        .iter()
+    // Nothing planned is no duration (a sum of none would be `-0.0`).
+    if results.is_empty() {
+        return None;
+    }
+    let each = results.iter();
+    let total: Option<f64> = each
         .map(|r| r.trajectory.as_ref().map(Trajectory::duration))
-        .sum()
+        .sum();
+    total.map(|d| d + 0.0)
 }
 
 /// The nearest approach over every file.
@@ -166,16 +165,7 @@ fn json_report(results: &[FileResult], unreadable: &[(String, String)]) -> serde
         })
         .collect();
     for (file, why) in unreadable {
-        list.push(json!({
-            "severity": "error",
-            "code": "arm::io",
-            "message": format!("cannot read {file}: {why}"),
-            "file": file,
-            "line": 1,
-            "column": 1,
-            "help": "check the path and that the file can be read",
-            "calls": [],
-        }));
+        list.push(io_diagnostic(file, why));
     }
     let errors: usize = results.iter().map(FileResult::errors).sum();
     json!({
@@ -186,6 +176,22 @@ fn json_report(results: &[FileResult], unreadable: &[(String, String)]) -> serde
         "duration_s": total_duration(results),
         "min_clearance_mm": nearest(results).map(|c| c.mm),
         "diagnostics": list,
+    })
+}
+
+/// The JSON diagnostic for a script that cannot be read (`arm::io`).
+pub(crate) fn io_diagnostic(file: &str, why: &str) -> serde_json::Value {
+    json!({
+        "severity": "error",
+        "code": "arm::io",
+        "message": format!("cannot read {file}: {why}"),
+        "file": file,
+        "line": 1,
+        "column": 1,
+        "help": "check the path and that the file can be read",
+        "calls": [],
+        "chain": [],
+        "more": 0,
     })
 }
 
@@ -209,22 +215,17 @@ fn text_report(
         );
     }
     if !results.is_empty() {
-        let errors = results.iter().map(FileResult::errors).sum();
-        let warnings = results.iter().map(FileResult::warnings).sum();
-        let motions = results.iter().map(|r| r.motions).sum();
-        let _ = write!(
-            text,
-            "{}",
-            summary(files, results.len(), motions, errors, warnings)
-        );
-        if errors == 0 {
-            if let Some(duration) = total_duration(results) {
-                let _ = write!(text, ", {duration:.2} s");
-            }
-            if let Some(c) = nearest(results) {
-                let _ = write!(text, ", {}", clearance_words(c));
+        // Several files: each one's line first, then the total.
+        if files.len() > 1 {
+            for r in results {
+                text.push_str(&summary_line(
+                    std::slice::from_ref(&r.path),
+                    std::slice::from_ref(r),
+                ));
+                text.push('\n');
             }
         }
+        text.push_str(&summary_line(files, results));
         if !unreadable.is_empty() {
             let _ = write!(
                 text,
@@ -233,6 +234,24 @@ fn text_report(
             );
         }
         text.push('\n');
+    }
+    text
+}
+
+/// The summary of `results` (of `files`): verdict, motions, warnings, and when there is no
+/// error the duration and the nearest approach.
+fn summary_line(files: &[PathBuf], results: &[FileResult]) -> String {
+    let errors = results.iter().map(FileResult::errors).sum();
+    let warnings = results.iter().map(FileResult::warnings).sum();
+    let motions = results.iter().map(|r| r.motions).sum();
+    let mut text = summary(files, results.len(), motions, errors, warnings);
+    if errors == 0 {
+        if let Some(duration) = total_duration(results) {
+            let _ = write!(text, ", {duration:.2} s");
+        }
+        if let Some(c) = nearest(results) {
+            let _ = write!(text, ", {}", clearance_words(c));
+        }
     }
     text
 }

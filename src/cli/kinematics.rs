@@ -5,7 +5,7 @@ use std::fmt::Write as _;
 use clap::Args;
 use serde_json::json;
 
-use super::output::{clean, compact, plural, print, print_json, tidy};
+use super::output::{OutputFormat, clean, compact, plural, print, print_json, tidy};
 use super::{Failure, finite_number};
 use crate::geometry::{EulerXyz, Pose, deg, euler_xyz, pose_from_xyz_euler, rad_to_deg};
 use crate::robot::{IkSolution, Joints, Robot};
@@ -31,9 +31,8 @@ pub(crate) struct FkArgs {
     /// Joint 6, deg.
     #[arg(value_parser = finite_number)]
     q6: f64,
-    /// Print one JSON object instead of text.
-    #[arg(long)]
-    json: bool,
+    #[command(flatten)]
+    output: OutputFormat,
 }
 
 /// Arguments of `arm ik`.
@@ -57,9 +56,8 @@ pub(crate) struct IkArgs {
     /// Rotation about the new z, deg.
     #[arg(value_parser = finite_number)]
     rz: f64,
-    /// Print one JSON object instead of text.
-    #[arg(long)]
-    json: bool,
+    #[command(flatten)]
+    output: OutputFormat,
     /// Also list the branches without a solution, and why (out of reach, or which joint limit).
     #[arg(long)]
     all: bool,
@@ -84,7 +82,7 @@ pub(crate) fn fk(args: &FkArgs) -> Result<(), Failure> {
             compact(rad_to_deg(limit), 3),
         );
     }
-    if args.json {
+    if args.output.json() {
         let rows: Vec<Vec<f64>> = (0..4)
             .map(|r| (0..4).map(|c| clean(matrix[(r, c)])).collect())
             .collect();
@@ -155,7 +153,7 @@ pub(crate) fn ik(args: &IkArgs) -> Result<(), Failure> {
     };
     let (Ok(report), None) = (report, failure.clone()) else {
         let reason = failure.map(|e| e.to_string()).unwrap_or_default();
-        if args.json {
+        if args.output.json() {
             print_json(&json!({
                 "reachable": false,
                 "reason": reason,
@@ -168,7 +166,7 @@ pub(crate) fn ik(args: &IkArgs) -> Result<(), Failure> {
     };
     let mut solutions = report.solutions.clone();
     solutions.sort_by_distance(&robot, &Joints::zeros());
-    if args.json {
+    if args.output.json() {
         let list: Vec<serde_json::Value> = solutions.iter().map(solution_json).collect();
         return print_json(&json!({
             "reachable": true,

@@ -2,6 +2,8 @@
 
 use std::io::Write;
 
+use clap::{Args, ValueEnum};
+
 use super::Failure;
 use crate::diagnostic::render::Style;
 
@@ -69,5 +71,32 @@ mod tests {
         assert_eq!(compact(-90.0, 4), "-90");
         assert_eq!(compact(-0.00001, 4), "0");
         assert_eq!(compact(1.23456, 3), "1.235");
+    }
+}
+
+/// An output format.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub(crate) enum Format {
+    /// For people: text, tables, diagnostics drawn.
+    Text,
+    /// One JSON object.
+    Json,
+}
+
+/// `--json` or `--format text|json`: every command that prints JSON takes both.
+#[derive(Clone, Copy, Debug, Args)]
+pub(crate) struct OutputFormat {
+    /// Print one JSON object instead of text (the same as `--format json`).
+    #[arg(long, conflicts_with = "format")]
+    json: bool,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = Format::Text)]
+    format: Format,
+}
+
+impl OutputFormat {
+    /// Whether JSON was asked for.
+    pub(crate) fn json(self) -> bool {
+        self.json || self.format == Format::Json
     }
 }

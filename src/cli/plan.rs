@@ -8,10 +8,11 @@ use clap::Args;
 use serde_json::json;
 
 use super::check::{FileResult, check_file, clearance_words, start_or_zero};
-use super::output::{plural, print, print_json, stdout_style};
+use super::output::{OutputFormat, plural, print, print_json, stdout_style};
 use super::{Failure, samples};
-use crate::diagnostic::Diagnostic;
 use crate::diagnostic::render::{render, to_json};
+use crate::diagnostic::{Diagnostic, Site};
+use crate::lang::mission::InstructionKind;
 use crate::plan::trajectory::Trajectory;
 use crate::robot::Robot;
 use crate::verify::{Peaks, Report};
@@ -25,9 +26,8 @@ pub(crate) struct PlanArgs {
     /// The task script (`.arm`) to plan.
     #[arg(value_name = "FILE")]
     file: PathBuf,
-    /// Print one JSON object instead of the table.
-    #[arg(long)]
-    json: bool,
+    #[command(flatten)]
+    output: OutputFormat,
     /// Write the trajectory sampled at `--rate` to this CSV file: t, q1..q6 (deg), qd1..qd6
     /// (deg/s), qdd1..qdd6 (deg/s^2), x, y, z (mm), rx, ry, rz (deg), suction (0/1), line.
     #[arg(long, value_name = "OUT")]
@@ -78,8 +78,30 @@ pub(crate) fn run(args: &PlanArgs) -> Result<(), Failure> {
             return Err(Failure::Usage);
         }
     }
-    let result =
-        check_file(&args.file, &robot, &start).map_err(|e| super::unreadable(&args.file, &e))?;
+    let result = match check_file(&args.file, &robot, &start) {
+        Ok(result) => result,
+        Err(e) => {
+            let failure = super::unreadable(&args.file, &e);
+            if args.output.json() {
+                // The same object as for a script with errors: nothing planned.
+                let file = args.file.display().to_string();
+                print_json(&serde_json::json!({
+                    "ok": false,
+                    "duration_s": null,
+                    "segments": [],
+                    "peak_velocity_ratio": null,
+                    "peak_acceleration_ratio": null,
+                    "min_clearance_mm": null,
+                    "min_clearance_between": null,
+                    "min_clearance_time_s": null,
+                    "max_line_deviation_mm": null,
+                    "max_line_orientation_error_deg": null,
+                    "diagnostics": [super::check::io_diagnostic(&file, &super::io_reason(&e))],
+                }))?;
+            }
+            return Err(failure);
+        }
+    };
     // A trajectory that fails its dense checks is still written out: the plot and the samples
     // are how one sees what goes wrong. The exit code says it may not run.
     if let Some(trajectory) = &result.trajectory {
@@ -104,7 +126,7 @@ pub(crate) fn run(args: &PlanArgs) -> Result<(), Failure> {
             );
         }
     }
-    if args.json {
+    if args.output.json() {
         print_json(&json_report(&result))?;
     } else {
         print(&text_report(&args.file, &result))?;
@@ -141,14 +163,24 @@ fn json_report(result: &FileResult) -> serde_json::Value {
         .flat_map(|t| t.segments.iter().enumerate())
         .map(|(k, seg)| {
             let peaks = peaks_of(report, k);
-            json!({
+            let instruction = result.mission.instructions.get(seg.instruction);
+            let calls: Vec<usize> = instruction.map_or_else(Vec::new, |i| {
+                let calls = i.calls.iter().filter_map(Site::call);
+                calls.map(|c| result.line_of(c)).collect()
+            });
+            let mut row = json!({
                 "line": result.segment_line(k),
                 "kind": seg.kind.as_str(),
                 "start_s": seg.start,
                 "duration_s": seg.duration,
                 "peak_velocity_ratio": peaks.velocity,
                 "peak_acceleration_ratio": peaks.acceleration,
-            })
+                "called_from_lines": calls,
+            });
+            if let Some(InstructionKind::Log(text)) = instruction.map(|i| &i.kind) {
+                row["log"] = json!(text);
+            }
+            row
         })
         .collect();
     let clearance = report.and_then(|r| r.min_clearance.as_ref());
@@ -197,21 +229,25 @@ fn text_report(file: &Path, result: &FileResult) -> String {
     );
     for (k, seg) in trajectory.segments.iter().enumerate() {
         let peaks = peaks_of(report, k);
-        let statement = result
-            .mission
-            .instructions
-            .get(seg.instruction)
-            .map_or("", |i| result.sources.snippet(i.span));
+        let instruction = result.mission.instructions.get(seg.instruction);
+        let statement = match instruction.map(|i| &i.kind) {
+            // What a log says, as it will be printed.
+            Some(InstructionKind::Log(said)) => first_line(&format!("log: {said}"), 40),
+            _ => first_line(
+                instruction.map_or("", |i| result.sources.snippet(i.span)),
+                40,
+            ),
+        };
         let _ = writeln!(
             text,
-            "{:>5}  {:<8} {:>9.3} {:>10.3} {:>8.1} {:>8.1}  {}",
+            "{:>5}  {:<8} {:>9.3} {:>10.3} {:>8.1} {:>8.1}  {statement}{}",
             result.segment_line(k),
             seg.kind.as_str(),
             seg.start,
             seg.duration,
             100.0 * peaks.velocity,
             100.0 * peaks.acceleration,
-            first_line(statement, 40),
+            instruction.map_or_else(String::new, |i| way_there(result, &i.calls)),
         );
     }
     let _ = write!(
@@ -241,6 +277,23 @@ fn text_report(file: &Path, result: &FileResult) -> String {
 }
 
 /// The first line of `text`, at most `width` characters (cut with `...`).
+/// How a statement in a procedure or a loop was reached, for the table:
+/// `  (called at line 14, k = 2)`; nothing for a statement at the top level.
+fn way_there(result: &FileResult, calls: &[Site]) -> String {
+    let steps: Vec<String> = calls
+        .iter()
+        .map(|site| match site {
+            Site::Call(span) => format!("called at line {}", result.line_of(*span)),
+            Site::Pass { pass, .. } => pass.clone(),
+        })
+        .collect();
+    if steps.is_empty() {
+        String::new()
+    } else {
+        format!("  ({})", steps.join(", "))
+    }
+}
+
 fn first_line(text: &str, width: usize) -> String {
     let line = text.lines().next().unwrap_or("").trim();
     if line.chars().count() <= width {

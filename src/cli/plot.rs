@@ -77,12 +77,8 @@ pub(crate) fn write_svg(
     result: &FileResult,
     robot: &Robot,
 ) -> std::io::Result<()> {
-    let title = format!(
-        "{}: {:.2} s",
-        path.file_stem()
-            .map_or_else(String::new, |s| s.to_string_lossy().into_owned()),
-        trajectory.duration()
-    );
+    // Named after the script, not the picture.
+    let title = format!("{}: {:.2} s", result.path.display(), trajectory.duration());
     let svg = draw(trajectory, result, robot, &title).map_err(std::io::Error::other)?;
     std::fs::write(path, svg)
 }
@@ -117,18 +113,21 @@ pub(crate) fn draw(
             let quantity = Quantity::ALL[index % Quantity::ALL.len()];
             let (low, high) = quantity.limits(robot, joint);
             let pad = 0.08 * (high - low);
+            // The bottom row says what its axis is: the time, for every chart above it too.
+            let bottom = joint + 1 == DOF;
             let mut chart = ChartBuilder::on(cell)
                 .caption(
                     format!("joint {} {}", joint + 1, quantity.title()),
                     ("sans-serif", 15),
                 )
                 .margin(6)
-                .x_label_area_size(22)
+                .x_label_area_size(if bottom { 36 } else { 22 })
                 .y_label_area_size(48)
                 .build_cartesian_2d(0.0..x_end, (low - pad)..(high + pad))
                 .map_err(|e| e.to_string())?;
             chart
                 .configure_mesh()
+                .x_desc(if bottom { "time (s)" } else { "" })
                 .disable_x_mesh()
                 .y_max_light_lines(1)
                 .x_labels(6)

@@ -9,7 +9,7 @@ use std::path::PathBuf;
 use clap::Args;
 use serde_json::json;
 
-use super::output::{compact, print, print_json};
+use super::output::{OutputFormat, compact, print, print_json};
 use super::{Failure, finite_number};
 use crate::geometry::{deg, rotation_from_euler_xyz};
 use crate::lang::mission::Scene;
@@ -51,9 +51,8 @@ pub(crate) struct ReachArgs {
     /// Draw the scene (table, obstacles, blocks) of this script too.
     #[arg(long, value_name = "FILE.arm")]
     scene: Option<PathBuf>,
-    /// Print the grids as one JSON object instead of the summary.
-    #[arg(long)]
-    json: bool,
+    #[command(flatten)]
+    output: OutputFormat,
 }
 
 /// Parses `--step`: a finite number of mm within [`STEP_RANGE_MM`].
@@ -139,7 +138,7 @@ pub(crate) fn run(args: &ReachArgs) -> Result<(), Failure> {
             Failure::Usage
         })?;
     }
-    if args.json {
+    if args.output.json() {
         return print_json(&to_json(&map));
     }
     let mut text = summary(&map);

@@ -15,7 +15,7 @@ use serde_json::json;
 
 use super::Failure;
 use super::check::clearance_words;
-use super::output::{compact, plural, print, print_json, stdout_style, tidy};
+use super::output::{OutputFormat, compact, plural, print, print_json, stdout_style, tidy};
 use super::progress::Progress as Bar;
 use crate::clock::Clock;
 use crate::diagnostic::render::{render, to_json};
@@ -69,9 +69,8 @@ pub(crate) struct RunArgs {
     /// Write, per period: t, commanded and measured joints (deg), suction, script line (CSV).
     #[arg(long, value_name = "OUT.csv")]
     log: Option<PathBuf>,
-    /// Print one JSON object instead of text.
-    #[arg(long)]
-    json: bool,
+    #[command(flatten)]
+    output: OutputFormat,
     /// Stop when a joint is further than this from where it was sent, deg.
     #[arg(long, value_name = "DEG", default_value_t = 5.0, value_parser = positive)]
     max_following_error: f64,
@@ -131,7 +130,7 @@ pub(crate) fn run(args: &RunArgs) -> Result<(), Failure> {
     }
     // The log opens before anything moves: one that cannot be written stops the run here.
     report.open_log()?;
-    if !args.json {
+    if !args.output.json() {
         print(&report.check_summary(&checked))?;
     }
     let clock = if args.fast {
@@ -168,7 +167,10 @@ pub(crate) fn run(args: &RunArgs) -> Result<(), Failure> {
     };
     let total =
         (checked.trajectory.as_ref()).map_or(0.0, crate::plan::trajectory::Trajectory::duration);
-    let bar = Bar::start(total, !args.json && std::io::stderr().is_terminal());
+    let bar = Bar::start(
+        total,
+        !args.output.json() && std::io::stderr().is_terminal(),
+    );
     let outcome = {
         let mut on_progress = |p: Progress<'_>| report.progress(&bar, &p);
         run_on(
@@ -281,7 +283,7 @@ impl Report<'_> {
                 plural(errors, "error")
             ),
         };
-        if self.args.json {
+        if self.args.output.json() {
             return print_json(&failed_value(&why, &self.diagnostics(outcome)));
         }
         let mut text = render_all(outcome, self.loaded);
@@ -298,7 +300,7 @@ impl Report<'_> {
     }
 
     fn failed_json(&self, why: &str, outcome: &Outcome) -> Result<(), Failure> {
-        if self.args.json {
+        if self.args.output.json() {
             print_json(&failed_value(why, &self.diagnostics(outcome)))
         } else {
             Ok(())
@@ -347,7 +349,7 @@ impl Report<'_> {
 
     /// How the run goes, as it goes: printed above the progress bar.
     fn progress(&self, bar: &Bar, p: &Progress<'_>) {
-        if self.args.json {
+        if self.args.output.json() {
             return;
         }
         match p {
@@ -508,7 +510,7 @@ impl Report<'_> {
         if let Some(problem) = &ran.world_problem {
             eprintln!("error: {}: `expect` is not evaluated", world_words(problem));
         }
-        if self.args.json {
+        if self.args.output.json() {
             print_json(&self.json(ran))?;
         } else {
             print(&self.text(ran))?;
