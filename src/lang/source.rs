@@ -1,5 +1,6 @@
 //! Source files and spans: where every node and diagnostic points.
 
+use std::borrow::Cow;
 use std::fmt;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -77,6 +78,10 @@ pub struct SourceFile {
 
 impl SourceFile {
     fn new(path: PathBuf, text: Arc<str>) -> SourceFile {
+        let text = match with_line_feeds(&text) {
+            Cow::Borrowed(_) => text,
+            Cow::Owned(fixed) => Arc::from(fixed),
+        };
         let line_starts = std::iter::once(0)
             .chain(text.match_indices('\n').map(|(i, _)| i + 1))
             .collect();
@@ -103,6 +108,25 @@ impl SourceFile {
     pub fn name(&self) -> String {
         self.path.display().to_string()
     }
+}
+
+/// The text with every line ending a line feed: a carriage return on its own (old Mac
+/// editors, some PDF copies) becomes `\n`, so lines are counted, shown and parsed as the
+/// editor shows them. `\r\n` stays as it is. Both are one byte, so every offset stays valid.
+pub fn with_line_feeds(text: &str) -> Cow<'_, str> {
+    let lone_cr = |(i, _): &(usize, &str)| !text[i + 1..].starts_with('\n');
+    if !text.match_indices('\r').any(|m| lone_cr(&m)) {
+        return Cow::Borrowed(text);
+    }
+    let mut out = String::with_capacity(text.len());
+    let mut last = 0;
+    for (i, _) in text.match_indices('\r').filter(lone_cr) {
+        out.push_str(&text[last..i]);
+        out.push('\n');
+        last = i + 1;
+    }
+    out.push_str(&text[last..]);
+    Cow::Owned(out)
 }
 
 /// Every file of one run: the root script and what it imports.
@@ -202,5 +226,16 @@ mod tests {
         assert_eq!(f.line_column(7), (2, 4));
         assert_eq!(f.line_column(8), (3, 1));
         assert_eq!(map.location(Span::new(id, 4, 5)).to_string(), "a.arm:2:2");
+    }
+
+    #[test]
+    fn a_carriage_return_alone_ends_a_line() {
+        let mut map = SourceMap::new();
+        let id = map.add("cr.arm", "wait 1s\rwait 2\r\nlog \"x\"\r");
+        let f = map.file(id);
+        assert_eq!(&*f.text, "wait 1s\nwait 2\r\nlog \"x\"\n");
+        assert_eq!(f.line_column(13), (2, 6));
+        assert_eq!(f.line_column(16), (3, 1));
+        assert!(matches!(with_line_feeds("a\r\nb\n"), Cow::Borrowed(_)));
     }
 }

@@ -48,6 +48,9 @@ pub const MAX_OPERATORS_PER_LINE: usize = 256;
 
 /// Parses a whole file, recovering from syntax errors statement by statement.
 pub fn parse_file(file: FileId, text: &str) -> Parsed {
+    if let std::borrow::Cow::Owned(fixed) = super::source::with_line_feeds(text) {
+        return parse_file(file, &fixed);
+    }
     // A byte-order mark (Windows editors write one) is not part of the script.
     let bom = '\u{feff}';
     if let Some(rest) = text.strip_prefix(bom) {
