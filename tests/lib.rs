@@ -20,6 +20,7 @@ mod euler;
 mod kinematics;
 mod language;
 mod link_input;
+mod messages;
 mod plan;
 mod repl;
 mod robustness;

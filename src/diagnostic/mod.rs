@@ -4,6 +4,7 @@
 //! report or into the JSON the CLI prints.
 
 pub mod render;
+mod shown;
 
 use std::fmt;
 

@@ -1,7 +1,7 @@
 //! Diagnostics as text (miette's graphical report) and as JSON records.
 
+use std::borrow::Cow;
 use std::fmt;
-use std::sync::Arc;
 
 use miette::{
     GraphicalReportHandler, GraphicalTheme, LabeledSpan, MietteError, MietteSpanContents,
@@ -9,6 +9,7 @@ use miette::{
 };
 use serde::Serialize;
 
+use super::shown::Shown;
 use super::{Diagnostic, Severity};
 use crate::lang::source::{SourceMap, Span};
 
@@ -55,8 +56,36 @@ pub fn one_line(d: &Diagnostic, sources: &SourceMap) -> String {
         sources.location(d.primary.span),
         d.severity.as_str(),
         d.code,
-        d.message
+        bounded(&d.message)
     )
+}
+
+/// Words (runs without spaces) longer than this are cut in messages, labels and help: they
+/// quote the source, which may be a line of any length.
+const MAX_WORD_CHARS: usize = 60;
+
+/// `text` with every word longer than [`MAX_WORD_CHARS`] cut in its middle, so a report never
+/// echoes a huge piece of the source.
+pub fn bounded(text: &str) -> Cow<'_, str> {
+    let long = |w: &str| w.chars().count() > MAX_WORD_CHARS;
+    if !text.split(char::is_whitespace).any(long) {
+        return Cow::Borrowed(text);
+    }
+    let mut out = String::new();
+    for piece in text.split_inclusive(char::is_whitespace) {
+        let word = piece.trim_end_matches(char::is_whitespace);
+        if long(word) {
+            let count = word.chars().count();
+            let at = |n: usize| word.char_indices().nth(n).map_or(word.len(), |(b, _)| b);
+            out.push_str(&word[..at(MAX_WORD_CHARS * 2 / 3)]);
+            out.push('…');
+            out.push_str(&word[at(count - MAX_WORD_CHARS / 6)..]);
+            out.push_str(&piece[word.len()..]);
+        } else {
+            out.push_str(piece);
+        }
+    }
+    Cow::Owned(out)
 }
 
 /// The JSON record of one diagnostic (the `arm check --format json` contract).
@@ -86,11 +115,11 @@ pub fn to_json(d: &Diagnostic, sources: &SourceMap) -> JsonDiagnostic {
     JsonDiagnostic {
         severity: d.severity.as_str(),
         code: d.code.as_str(),
-        message: d.message.clone(),
+        message: bounded(&d.message).into_owned(),
         file: at.file,
         line: at.line,
         column: at.column,
-        help: d.help.clone().unwrap_or_default(),
+        help: d.help.as_deref().map(bounded).unwrap_or_default().into_owned(),
         calls: d
             .call_sites
             .iter()
@@ -99,21 +128,24 @@ pub fn to_json(d: &Diagnostic, sources: &SourceMap) -> JsonDiagnostic {
     }
 }
 
-/// A file's text for miette, reporting columns in characters (miette counts bytes), so the
-/// `file:line:column` it prints agrees with the JSON and with editors on non-ASCII lines.
+/// A file's text for miette as the report shows it ([`Shown`]: long lines cut, invisible
+/// characters drawn), reporting columns in characters of the original line (miette counts
+/// bytes of what it is given), so the `file:line:column` it prints agrees with the JSON and
+/// with editors on non-ASCII and cut lines.
 #[derive(Debug)]
-struct CharColumns(Arc<str>);
+struct ShownSource(Shown);
 
-impl SourceCode for CharColumns {
+impl SourceCode for ShownSource {
     fn read_span<'a>(
         &'a self,
         span: &SourceSpan,
         context_lines_before: usize,
         context_lines_after: usize,
     ) -> Result<Box<dyn SpanContents<'a> + 'a>, MietteError> {
-        let inner = (*self.0).read_span(span, context_lines_before, context_lines_after)?;
-        let start = inner.span().offset();
-        let column = self.0.get(..start).map_or_else(
+        let inner = (*self.0.text).read_span(span, context_lines_before, context_lines_after)?;
+        let start = self.0.original(inner.span().offset());
+        let original = &self.0.original;
+        let column = original.get(..start).map_or_else(
             || inner.column(),
             |before| {
                 let line_start = before.rfind('\n').map_or(0, |i| i + 1);
@@ -130,6 +162,16 @@ impl SourceCode for CharColumns {
     }
 }
 
+/// The text of `file` as a report pointing at `spans` shows it.
+fn shown(sources: &SourceMap, file: crate::lang::source::FileId, spans: &[Span]) -> Shown {
+    let points: Vec<usize> = spans
+        .iter()
+        .filter(|s| s.file == file)
+        .flat_map(|s| [s.start as usize, s.end as usize])
+        .collect();
+    Shown::new(&sources.file(file).text, &points)
+}
+
 /// A diagnostic as miette sees it: the primary file as source, labels in that file, and every
 /// span in another file (a call site, an import) as a related note with its own source.
 struct Report {
@@ -137,7 +179,7 @@ struct Report {
     code: &'static str,
     message: String,
     help: Option<String>,
-    source: NamedSource<CharColumns>,
+    source: NamedSource<ShownSource>,
     labels: Vec<LabeledSpan>,
     related: Vec<Note>,
 }
@@ -145,15 +187,21 @@ struct Report {
 impl Report {
     fn new(d: &Diagnostic, sources: &SourceMap) -> Report {
         let file = d.primary.span.file;
-        let mut labels = vec![labeled(d.primary.span, &d.primary.text, true)];
+        let spans: Vec<Span> = std::iter::once(d.primary.span)
+            .chain(d.secondary.iter().map(|l| l.span))
+            .chain(d.call_sites.iter().copied())
+            .collect();
+        let text = shown(sources, file, &spans);
+        let mut labels = vec![labeled(&text, d.primary.span, &d.primary.text, true)];
         let mut related = Vec::new();
         for l in &d.secondary {
             if l.span.file == file {
-                labels.push(labeled(l.span, &l.text, false));
+                labels.push(labeled(&text, l.span, &l.text, false));
             } else {
                 related.push(Note::new(l.span, &l.text, sources));
             }
         }
+        let shown_text = text;
         for (k, call) in d.call_sites.iter().rev().enumerate() {
             let text = if k == 0 {
                 "called here"
@@ -161,27 +209,28 @@ impl Report {
                 "which is called here"
             };
             if call.file == file {
-                labels.push(labeled(*call, text, false));
+                labels.push(labeled(&shown_text, *call, text, false));
             } else {
                 related.push(Note::new(*call, text, sources));
             }
         }
-        let f = sources.file(file);
         Report {
             severity: d.severity,
             code: d.code.as_str(),
-            message: d.message.clone(),
-            help: d.help.clone(),
-            source: NamedSource::new(f.name(), CharColumns(Arc::clone(&f.text))),
+            message: bounded(&d.message).into_owned(),
+            help: d.help.as_deref().map(|h| bounded(h).into_owned()),
+            source: NamedSource::new(sources.file(file).name(), ShownSource(shown_text)),
             labels,
             related,
         }
     }
 }
 
-fn labeled(span: Span, text: &str, primary: bool) -> LabeledSpan {
-    let label = (!text.is_empty()).then(|| text.to_string());
-    let at = SourceSpan::new((span.start as usize).into(), span.len());
+/// A label at `span`, placed in the shown text.
+fn labeled(shown: &Shown, span: Span, text: &str, primary: bool) -> LabeledSpan {
+    let label = (!text.is_empty()).then(|| bounded(text).into_owned());
+    let start = shown.start(span.start as usize);
+    let at = SourceSpan::new(start.into(), shown.end(span.end as usize) - start);
     if primary {
         LabeledSpan::new_primary_with_span(label, at)
     } else {
@@ -243,17 +292,19 @@ impl miette::Diagnostic for Report {
 /// A span in another file shown beside the main report.
 struct Note {
     text: String,
-    source: NamedSource<CharColumns>,
+    source: NamedSource<ShownSource>,
     span: SourceSpan,
 }
 
 impl Note {
     fn new(span: Span, text: &str, sources: &SourceMap) -> Note {
-        let f = sources.file(span.file);
+        let shown = shown(sources, span.file, &[span]);
+        let start = shown.start(span.start as usize);
+        let at = SourceSpan::new(start.into(), shown.end(span.end as usize) - start);
         Note {
-            text: text.to_string(),
-            source: NamedSource::new(f.name(), CharColumns(Arc::clone(&f.text))),
-            span: SourceSpan::new((span.start as usize).into(), span.len()),
+            text: bounded(text).into_owned(),
+            source: NamedSource::new(sources.file(span.file).name(), ShownSource(shown)),
+            span: at,
         }
     }
 }
