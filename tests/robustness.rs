@@ -92,6 +92,17 @@ const TOKENS: &[&str] = &[
     "\"lab5_scene.arm\"",
     "pick(",
     "carry(",
+    // Characters pasted from elsewhere: reported by name, their lines left out.
+    "\u{2212}",
+    "\u{ff0c}",
+    "\u{ff08}",
+    "\u{3002}",
+    "\u{a0}",
+    "\u{201c}",
+    "\0",
+    "\r",
+    "\r\n",
+    "\u{2603}",
 ];
 
 fn scripts() -> Vec<(String, String)> {

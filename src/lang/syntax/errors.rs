@@ -260,13 +260,17 @@ fn special_case(
 fn non_ascii_name(file: FileId, line_start: usize, line: &str) -> Option<Diagnostic> {
     let (offset, word) = non_ascii_word(line)?;
     let start = line_start + offset;
+    let label = word.chars().find(|c| !c.is_ascii()).map_or_else(
+        || "not ASCII".to_string(),
+        |c| format!("`{c}` ({}) is not ASCII", super::chars::code_point(c)),
+    );
     Some(
         Diagnostic::error(
             Code::Syntax,
             Span::new(file, start, start + word.len()),
             format!("`{word}` cannot be a name"),
         )
-        .label("not ASCII")
+        .label(label)
         .help("names use ASCII letters, digits and `_`; rename it"),
     )
 }

@@ -6,6 +6,7 @@
 //! `}`, and names it would have bound are remembered so later uses of them are not reported as
 //! unknown.
 
+mod chars;
 mod errors;
 mod lower;
 
@@ -73,6 +74,24 @@ pub fn parse_file(file: FileId, text: &str) -> Parsed {
     let mut work = text.to_string();
     let mut errors = Vec::new();
     let mut poisoned = Vec::new();
+    // Lines with characters that do not belong in code (a typographic minus, a full-width
+    // comma, a NUL byte) are reported as such and left out, like a line with a syntax error.
+    let strays = chars::scan(file, text);
+    if let Some(d) = strays.whole_file {
+        return Parsed {
+            file: ast::File {
+                statements: Vec::new(),
+            },
+            errors: vec![d],
+            poisoned: Vec::new(),
+        };
+    }
+    for (d, at) in strays.lines {
+        errors.push(d);
+        let region = recovery_region(text, at);
+        poisoned.extend(bound_names(&text[region.clone()]));
+        blank(&mut work, region);
+    }
     loop {
         match ArmParser::parse(Rule::file, &work) {
             Ok(mut pairs) => {
@@ -161,6 +180,13 @@ pub const KEYWORDS: &[&str] = &[
 
 /// Parses a single expression (e.g. the `--from` joint state).
 pub fn parse_expr(file: FileId, text: &str) -> Result<ast::Expr, Diagnostic> {
+    let strays = chars::scan(file, text);
+    if let Some(d) = strays
+        .whole_file
+        .or_else(|| strays.lines.into_iter().next().map(|(d, _)| d))
+    {
+        return Err(d);
+    }
     if let Some((at, why)) = too_complex(text) {
         return Err(syntax_error(Span::new(file, at, at + 1), why));
     }
