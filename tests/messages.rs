@@ -29,14 +29,22 @@ fn a_huge_line_is_cut_around_the_error_not_echoed() {
     let text = format!("home\nwait 1s {filler} 2\nwait 2\n");
     let l = loaded(&text, &[]);
     let out = report(&l);
-    assert!(out.len() < 3_000, "{} bytes:\n{}", out.len(), &out[..3_000.min(out.len())]);
+    assert!(
+        out.len() < 3_000,
+        "{} bytes:\n{}",
+        out.len(),
+        &out[..3_000.min(out.len())]
+    );
     assert!(out.contains('…'), "{out}");
     // The place is the real one, in characters.
     assert!(out.contains("main.arm:2:9"), "{out}");
     assert!(out.contains("main.arm:3:6"), "{out}");
     for d in l.diagnostics.iter() {
         let json = to_json(d, &l.sources);
-        assert!(json.message.len() < 200 && json.help.len() < 300, "{json:?}");
+        assert!(
+            json.message.len() < 200 && json.help.len() < 300,
+            "{json:?}"
+        );
     }
 }
 

@@ -119,7 +119,12 @@ pub fn to_json(d: &Diagnostic, sources: &SourceMap) -> JsonDiagnostic {
         file: at.file,
         line: at.line,
         column: at.column,
-        help: d.help.as_deref().map(bounded).unwrap_or_default().into_owned(),
+        help: d
+            .help
+            .as_deref()
+            .map(bounded)
+            .unwrap_or_default()
+            .into_owned(),
         calls: d
             .call_sites
             .iter()

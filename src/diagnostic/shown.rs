@@ -132,7 +132,7 @@ impl Builder {
         // line) keeps its start.
         let index_of = |byte: usize| chars.partition_point(|(b, _)| *b < byte);
         let mut windows: Vec<Range<usize>> = if points.is_empty() {
-            vec![0..2 * WINDOW]
+            std::iter::once(0..2 * WINDOW).collect()
         } else {
             points
                 .iter()
@@ -227,7 +227,10 @@ mod tests {
         let at = long.find('x').unwrap_or(0);
         let s = shown(&long, &[at, at + 1]);
         let first = s.text.lines().next().unwrap_or("");
-        assert!(first.starts_with('…') && first.chars().count() < 2 * WINDOW + 3, "{first}");
+        assert!(
+            first.starts_with('…') && first.chars().count() < 2 * WINDOW + 3,
+            "{first}"
+        );
         let x = s.start(at);
         assert_eq!(&s.text[x..s.end(at + 1)], "x");
         assert_eq!(s.original(x), at);
