@@ -7,6 +7,7 @@ pub mod ast;
 pub mod elaborate;
 pub mod mission;
 pub mod source;
+pub(crate) mod suggest;
 pub mod syntax;
 pub mod units;
 pub mod value;

@@ -5,7 +5,7 @@ use nalgebra::{Translation3, Vector3};
 use crate::lang::mission::{Block, SCENE_EXTENT_MM};
 use crate::lang::source::Span;
 
-use super::scope::Item;
+use super::scope::{Item, Wanted};
 use super::{Ctx, Elaborator, Reported};
 use crate::diagnostic::{Code, Diagnostic};
 use crate::geometry::{Pose, pose_from_xyz_euler, rotation_from_euler_xyz};
@@ -70,8 +70,14 @@ impl Elaborator<'_> {
             return Err(self.report_in(ctx, d));
         }
         let mut args = Vec::with_capacity(call.args.len());
+        // `top` takes a block: a misspelt name there is matched against the blocks.
+        let wanted = if name == "top" {
+            Wanted::Block
+        } else {
+            Wanted::Value
+        };
         for a in &call.args {
-            args.push((self.eval(a, ctx)?, a.span));
+            args.push((self.eval_wanting(a, wanted, ctx)?, a.span));
         }
         if args.iter().any(|(v, _)| *v == Value::Unknown) {
             return Ok(Value::Unknown);
@@ -196,7 +202,7 @@ impl Elaborator<'_> {
             }
             None => {
                 let names: Vec<&str> = BUILTINS.iter().map(|(n, _)| *n).collect();
-                self.unknown_name(&ctx.env, name, &names)
+                self.unknown_name(&ctx.env, name, Wanted::Function, &names)
             }
         }
     }

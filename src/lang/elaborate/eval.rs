@@ -1,6 +1,6 @@
 //! Expressions: evaluation with dimension checking, and the conversions slots need.
 
-use super::scope::Item;
+use super::scope::{Item, Wanted};
 use super::{Ctx, Elaborator, Reported};
 use crate::diagnostic::{Code, Diagnostic};
 use crate::lang::ast::{BinOp, Expr, ExprKind};
@@ -35,7 +35,7 @@ impl Elaborator<'_> {
                     ));
                     Err(self.report_in(ctx, d))
                 }
-                None => Err(self.unknown_name(&ctx.env, name, &[])),
+                None => Err(self.unknown_name(&ctx.env, name, Wanted::Value, &[])),
             },
             ExprKind::Neg(inner) => {
                 let v = self.eval(inner, ctx)?;
@@ -155,6 +155,30 @@ impl Elaborator<'_> {
             }
         }));
         Err(self.report_in(ctx, d))
+    }
+
+    /// The value of `e`, where a name of the kind `wanted` belongs: a name that is not bound
+    /// gets a "did you mean" among names of that kind first.
+    pub(super) fn eval_wanting(
+        &mut self,
+        e: &Expr,
+        wanted: Wanted,
+        ctx: &Ctx,
+    ) -> Result<Value, Reported> {
+        if let ExprKind::Name(name) = &e.kind {
+            if wanted != Wanted::Value && self.lookup(&ctx.env, &name.name).is_none() {
+                let blocks: Vec<String> = self
+                    .mission
+                    .scene
+                    .blocks
+                    .iter()
+                    .map(|b| b.name.clone())
+                    .collect();
+                let extra: Vec<&str> = blocks.iter().map(String::as_str).collect();
+                return Err(self.unknown_name(&ctx.env, name, wanted, &extra));
+            }
+        }
+        self.eval(e, ctx)
     }
 
     /// A quantity of dimension `dim`, which must carry its unit (`wait 2` is an error whose

@@ -320,11 +320,8 @@ impl Elaborator<'_> {
                 .label("in the wrong place")
                 .help("conf takes (shoulder, elbow, wrist) in that order, e.g. `conf(right, up, noflip)`")
             } else {
-                let guess = options
-                    .iter()
-                    .min_by_key(|o| strsim::levenshtein(o, &ident.name))
-                    .copied()
-                    .unwrap_or(options[0]);
+                let guess =
+                    crate::lang::suggest::nearest(&ident.name, options).unwrap_or(options[0]);
                 Diagnostic::error(
                     Code::Option,
                     ident.span,

@@ -8,6 +8,7 @@ use super::{Elaborator, ProcId, Reported};
 use crate::diagnostic::{Code, Diagnostic};
 use crate::lang::ast::Ident;
 use crate::lang::source::{FileId, Span};
+use crate::lang::suggest;
 use crate::lang::value::Value;
 
 /// What a name stands for.
@@ -40,6 +41,19 @@ pub(super) struct BindingInfo {
     pub(super) warn_unused: bool,
     /// `let`, `proc`, ... for messages.
     pub(super) what: &'static str,
+}
+
+/// What kind of name a place wants, so that "did you mean" offers a name that fits there.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Wanted {
+    /// A value: a `let`, a parameter, a block, a loop variable.
+    Value,
+    /// A procedure, called on a line of its own.
+    Procedure,
+    /// A function called in an expression (the built-ins, given as extra candidates).
+    Function,
+    /// A block of the scene.
+    Block,
 }
 
 /// Where names are looked up: the body frames from innermost out, then the file's top level.
@@ -149,7 +163,13 @@ impl Elaborator<'_> {
 
     /// The error for a name that is not bound (or nothing, for a name whose binding had a
     /// syntax error already reported).
-    pub(super) fn unknown_name(&mut self, env: &Env, name: &Ident, extra: &[&str]) -> Reported {
+    pub(super) fn unknown_name(
+        &mut self,
+        env: &Env,
+        name: &Ident,
+        wanted: Wanted,
+        extra: &[&str],
+    ) -> Reported {
         if self.poisoned[env.file.0 as usize].contains(&name.name) {
             return Reported;
         }
@@ -176,7 +196,7 @@ impl Elaborator<'_> {
                  names and those of the files it imports",
                 name.name
             ));
-        } else if let Some(suggestion) = self.suggest(env, &name.name, extra) {
+        } else if let Some(suggestion) = self.suggest(env, &name.name, wanted, extra) {
             // The misspelt use was meant for this binding: do not also call it unused.
             let _ = self.lookup(env, &suggestion);
             d = d.help(format!("did you mean `{suggestion}`?"));
@@ -194,20 +214,35 @@ impl Elaborator<'_> {
             .map(|e| format!("`{}`", self.sources.file(e.info.span.file).name()))
     }
 
-    /// The visible name (or extra candidate) closest to `name`.
-    fn suggest(&self, env: &Env, name: &str, extra: &[&str]) -> Option<String> {
-        let visible = env
+    /// The visible name (or extra candidate) closest to `name`: first among the names of the
+    /// kind the place wants (innermost scope first), then among all.
+    fn suggest(&self, env: &Env, name: &str, wanted: Wanted, extra: &[&str]) -> Option<String> {
+        let frames = env
             .locals
             .iter()
-            .flat_map(|f| f.keys())
-            .chain(self.modules[env.file.0 as usize].keys())
-            .map(String::as_str)
+            .rev()
+            .chain(std::iter::once(&self.modules[env.file.0 as usize]));
+        let mut visible: Vec<(&str, &Item)> = Vec::new();
+        for frame in frames {
+            let mut names: Vec<(&str, &Item)> =
+                frame.iter().map(|(k, e)| (k.as_str(), &e.item)).collect();
+            names.sort_by_key(|(k, _)| *k);
+            visible.extend(names);
+        }
+        let fits = |item: &Item| match wanted {
+            Wanted::Value => matches!(item, Item::Value(_)),
+            Wanted::Procedure => matches!(item, Item::Proc(_)),
+            Wanted::Function => false,
+            Wanted::Block => matches!(item, Item::Value(Value::Block(_))),
+        };
+        let of_kind = visible
+            .iter()
+            .filter(|(_, item)| fits(item))
+            .map(|(k, _)| *k)
             .chain(extra.iter().copied());
-        visible
-            .map(|c| (strsim::levenshtein(name, c), c))
-            .filter(|(d, c)| *c != name && *d <= 2.max(name.len() / 4) && *d < c.len().max(2))
-            .min_by_key(|(d, _)| *d)
-            .map(|(_, c)| c.to_string())
+        suggest::closest(name, of_kind)
+            .or_else(|| suggest::closest(name, visible.iter().map(|(k, _)| *k)))
+            .map(str::to_string)
     }
 
     /// Warnings for the unused bindings of a frame that is being closed.

@@ -2,7 +2,7 @@
 
 use std::rc::Rc;
 
-use super::scope::{Frame, Item};
+use super::scope::{Frame, Item, Wanted};
 use super::{Ctx, Elaborator, Mode, ProcDef, ProcId};
 use crate::diagnostic::{Code, Diagnostic};
 use crate::lang::ast::{Body, Call, Expr, File, Ident, Stmt, StmtKind};
@@ -295,7 +295,7 @@ impl Elaborator<'_> {
                 self.report_in(ctx, d);
             }
             None => {
-                let _ = self.unknown_name(&ctx.env, &call.name, &[]);
+                let _ = self.unknown_name(&ctx.env, &call.name, Wanted::Procedure, &[]);
             }
         }
     }

@@ -5,6 +5,7 @@ use pest::error::{Error, ErrorVariant, InputLocation};
 use super::parser::Rule;
 use crate::diagnostic::{Code, Diagnostic};
 use crate::lang::source::{FileId, Span};
+use crate::lang::suggest::closest;
 use crate::lang::units::Unit;
 
 /// Keywords that start a statement, for "did you mean" on the first word of a line.
@@ -71,7 +72,12 @@ pub(super) fn describe(file: FileId, text: &str, e: &Error<Rule>) -> Diagnostic 
 
     // A number directly followed by letters: a unit that does not exist.
     if starts_word(&found) && text[..at].ends_with(|c: char| c.is_ascii_digit()) {
-        return unknown_unit(span, &found);
+        // The whole of what was meant as the unit: `mm/sec`, not only `mm`.
+        let len = text[at..]
+            .find(|c: char| !(c.is_ascii_alphanumeric() || matches!(c, '_' | '/' | '^')))
+            .unwrap_or(text.len() - at);
+        let token = text[at..at + len].trim_end_matches(['/', '^']);
+        return unknown_unit(Span::new(file, at, at + token.len()), token);
     }
 
     // An unclosed `(` on this line.
@@ -104,7 +110,7 @@ pub(super) fn describe(file: FileId, text: &str, e: &Error<Rule>) -> Diagnostic 
         let after = text[word_start + word.len()..].trim_start();
         let help = if after.starts_with('=') {
             format!("to bind a name, write `let {word} = ...`")
-        } else if let Some(k) = closest(word, STATEMENT_WORDS) {
+        } else if let Some(k) = closest(word, STATEMENT_WORDS.iter().copied()) {
             format!("did you mean `{k}`?")
         } else {
             "a statement starts with a keyword such as `moveJ`, `moveL`, `wait`, `suction`, or is \
@@ -121,6 +127,14 @@ pub(super) fn describe(file: FileId, text: &str, e: &Error<Rule>) -> Diagnostic 
     }
 
     let mut expected = expected_phrases(&positives);
+    // A line or `home` takes fewer options than a joint move.
+    if before.starts_with("moveL") || before.starts_with("home") {
+        for p in &mut expected {
+            if p == ALL_OPTIONS {
+                *p = "a motion option (`speed`, `accel`, `in`, `fly`)".to_string();
+            }
+        }
+    }
     // pest names the innermost expression rule; the word before says what the slot is for.
     if expected.iter().any(|p| p == GENERIC_VALUE) {
         if let Some(slot) = slot_from_context(before) {
@@ -134,18 +148,101 @@ pub(super) fn describe(file: FileId, text: &str, e: &Error<Rule>) -> Diagnostic 
         format!("expected {}, found {shown}", join_or(&expected))
     };
     let mut d = Diagnostic::error(Code::Syntax, span, message).label(format!("found {shown}"));
-    if starts_word(&found) {
-        let candidates: Vec<&str> = if positives.iter().any(|r| is_option_rule(*r)) {
-            OPTION_WORDS.to_vec()
-        } else {
-            positives.iter().filter_map(|r| keyword_of(*r)).collect()
-        };
-        if let Some(k) = closest(&found, &candidates) {
-            d = d.help(format!("did you mean `{k}`?"));
-        }
+    let statement = before.split_whitespace().next().unwrap_or("");
+    let suggestion = starts_word(&found)
+        .then(|| keyword_help(&found, &positives, statement))
+        .flatten();
+    if let Some(help) = suggestion.or_else(|| value_help(before)) {
+        d = d.help(help);
     }
     d
 }
+
+/// "Did you mean" for a word where the grammar wanted a keyword: chosen among the words valid
+/// there (a motion's options depend on the motion), or, for a word that belongs to another
+/// place, why it does not apply here.
+fn keyword_help(found: &str, positives: &[Rule], statement: &str) -> Option<String> {
+    if positives.iter().any(|r| is_option_rule(*r)) {
+        let (valid, elsewhere): (&[&str], &[&str]) = match statement {
+            "moveL" | "home" => (&["speed", "accel", "in", "fly"], &["via", "conf"]),
+            _ => (OPTION_WORDS, &[]),
+        };
+        if let Some(k) = closest(found, valid.iter().copied()) {
+            return Some(format!("did you mean `{k}`?"));
+        }
+        return closest(found, elsewhere.iter().copied()).map(|k| {
+            format!("`{k}` is an option of `moveJ` only; `{statement}` takes `speed`, `accel`, `in` and `fly`")
+        });
+    }
+    let mut valid: Vec<&str> = Vec::new();
+    for r in positives {
+        let words: &[&str] = match r {
+            Rule::on_off => &["on", "off"],
+            Rule::axis if statement == "jerk" => &["joint"],
+            Rule::axis => &["joint", "linear"],
+            Rule::expect_on | Rule::expect_at => &["on", "at"],
+            Rule::kw_size => &["size"],
+            Rule::kw_at => &["at"],
+            Rule::kw_on => &["on"],
+            Rule::kw_z => &["z"],
+            Rule::kw_box => &["box"],
+            Rule::kw_within => &["within"],
+            Rule::kw_in => &["in"],
+            _ => &[],
+        };
+        for w in words {
+            if !valid.contains(w) {
+                valid.push(w);
+            }
+        }
+    }
+    if let Some(k) = closest(found, valid.iter().copied()) {
+        return Some(format!("did you mean `{k}`?"));
+    }
+    (statement == "jerk" && closest(found, ["linear"]).is_some())
+        .then(|| "only joints have a jerk setting: write `jerk joint 2500deg/s^3`".to_string())
+}
+
+/// Help for an option or statement keyword left without its value (`moveJ A speed`), by the
+/// motion it is on. `before` is the line up to the error.
+fn value_help(before: &str) -> Option<String> {
+    let mut words = before.split_whitespace();
+    let statement = words.next()?;
+    let last = before.split_whitespace().last()?;
+    let linear = statement == "moveL";
+    Some(match (statement, last) {
+        (_, "speed") if linear => "give `speed` a value: a ratio of the linear setting such as \
+             `50%`, or a speed such as `40mm/s`"
+            .to_string(),
+        ("moveJ" | "home", "speed") => "give `speed` a value: a ratio of the arm's joint \
+             limits such as `50%`, or a cap such as `60deg/s`"
+            .to_string(),
+        (_, "accel") if linear => "give `accel` a value: a ratio of the linear setting such as \
+             `50%`, or an acceleration such as `500mm/s^2`"
+            .to_string(),
+        ("moveJ" | "home", "accel") => "give `accel` a value: a ratio of the arm's joint \
+             limits such as `50%`, or a cap such as `300deg/s^2`"
+            .to_string(),
+        ("moveJ" | "moveL" | "home", "in") => {
+            "give `in` the duration the motion is to take, e.g. `in 2s`".to_string()
+        }
+        ("moveJ", "via") => {
+            "list the points to pass, e.g. `via p(300, 0, 250, 180, 0, 0)`".to_string()
+        }
+        ("wait", "wait") => "say how long, e.g. `wait 300ms`".to_string(),
+        ("speed", "joint") => "write e.g. `speed joint 80%` or `speed joint 60deg/s`".to_string(),
+        ("speed", "linear") => "write e.g. `speed linear 100mm/s`".to_string(),
+        ("accel", "joint") => {
+            "write e.g. `accel joint 80%` or `accel joint 300deg/s^2`".to_string()
+        }
+        ("accel", "linear") => "write e.g. `accel linear 500mm/s^2`".to_string(),
+        ("jerk", "joint") => "write e.g. `jerk joint 2500deg/s^3`".to_string(),
+        _ => return None,
+    })
+}
+
+/// The phrase for the options of a joint move.
+const ALL_OPTIONS: &str = "a motion option (`via`, `speed`, `accel`, `in`, `conf`, `fly`)";
 
 /// The phrase for "any expression"; refined from context when possible.
 const GENERIC_VALUE: &str = "a value such as `10mm`, `p(...)` or a name";
@@ -160,7 +257,15 @@ fn slot_from_context(before: &str) -> Option<&'static str> {
         "moveJ" | "moveL" | "tool" | "at" => "a target: a pose `p(...)`, joints `j(...)` or a name",
         "wait" | "in" => "a duration such as `300ms`",
         "via" => "a via point: a pose, joints or a name",
+        "speed" if before.starts_with("moveL") => "a speed such as `50%` or `40mm/s`",
+        "speed" if before.starts_with("moveJ") || before.starts_with("home") => {
+            "a speed such as `50%` or `60deg/s`"
+        }
         "speed" => "a speed such as `80%` or `100mm/s`",
+        "accel" if before.starts_with("moveL") => "an acceleration such as `50%` or `500mm/s^2`",
+        "accel" if before.starts_with("moveJ") || before.starts_with("home") => {
+            "an acceleration such as `50%` or `300deg/s^2`"
+        }
         "repeat" => "a number of repetitions such as `3`",
         "=" => "a value for the name",
         "z" => "a height such as `0mm`",
@@ -208,8 +313,9 @@ fn unknown_unit(span: Span, found: &str) -> Diagnostic {
         .help(help)
 }
 
-/// The unit a misspelt one most likely means (`sec` is `s`, `degrees` is `deg`).
-fn meant_unit(found: &str) -> Option<&'static str> {
+/// The unit a misspelt one most likely means (`sec` is `s`, `degrees` is `deg`, `mm/sec` is
+/// `mm/s`).
+fn meant_unit(found: &str) -> Option<String> {
     const ALIASES: &[(&str, &str)] = &[
         ("sec", "s"),
         ("secs", "s"),
@@ -230,12 +336,46 @@ fn meant_unit(found: &str) -> Option<&'static str> {
         ("percent", "%"),
     ];
     let symbols: Vec<&'static str> = Unit::ALL.iter().map(|(_, s)| *s).collect();
-    let lower = found.to_ascii_lowercase();
-    ALIASES
-        .iter()
-        .find(|(alias, _)| *alias == lower)
-        .map(|(_, unit)| *unit)
-        .or_else(|| closest(found, &symbols))
+    let alias = |word: &str| {
+        let lower = word.to_ascii_lowercase();
+        ALIASES
+            .iter()
+            .find(|(alias, _)| *alias == lower)
+            .map(|(_, unit)| *unit)
+    };
+    if let Some(unit) = alias(found) {
+        return Some(unit.to_string());
+    }
+    // `mm/sec`, `deg/secs^2`: each part on its own.
+    if let Some((top, bottom)) = found.split_once('/') {
+        let (per, power) = bottom.split_once('^').map_or((bottom, ""), |(b, p)| (b, p));
+        let tops = ["mm", "cm", "m", "deg", "rad"];
+        let top = if tops.contains(&top) {
+            top
+        } else {
+            alias(top).or_else(|| closest(top, tops)).unwrap_or(top)
+        };
+        let per = if per == "s" {
+            per
+        } else {
+            alias(per).or_else(|| closest(per, ["s"])).unwrap_or(per)
+        };
+        let power = if power.is_empty() {
+            String::new()
+        } else {
+            format!("^{power}")
+        };
+        let unit = format!("{top}/{per}{power}");
+        if symbols.contains(&unit.as_str()) && unit != found {
+            return Some(unit);
+        }
+    }
+    closest(found, symbols.iter().copied())
+        .or_else(|| {
+            let spelled = closest(found, ALIASES.iter().map(|(a, _)| *a))?;
+            alias(spelled)
+        })
+        .map(str::to_string)
 }
 
 /// Mistakes common enough to deserve their own words.
@@ -357,6 +497,7 @@ fn unit_problem(
                     && !text[at + u.len()..].starts_with(|c: char| c.is_ascii_alphanumeric())
             })
             .max_by_key(|u| u.len())
+            .map(str::to_string)
             .or_else(|| starts_word(found).then(|| meant_unit(found)).flatten());
         if let Some(unit) = unit {
             return Some(
@@ -489,23 +630,6 @@ fn starts_word(s: &str) -> bool {
     s.starts_with(|c: char| c.is_ascii_alphabetic() || c == '_')
 }
 
-/// The candidate nearest `word` (edit distance at most 2, or a case-only difference).
-fn closest<'a>(word: &str, candidates: &[&'a str]) -> Option<&'a str> {
-    candidates
-        .iter()
-        .map(|c| {
-            let d = if c.eq_ignore_ascii_case(word) {
-                0
-            } else {
-                strsim::levenshtein(word, c)
-            };
-            (d, *c)
-        })
-        .filter(|(d, c)| *d <= 2 && *d < c.len() && *c != word)
-        .min_by_key(|(d, _)| *d)
-        .map(|(_, c)| c)
-}
-
 fn is_option_rule(r: Rule) -> bool {
     matches!(
         r,
@@ -516,20 +640,6 @@ fn is_option_rule(r: Rule) -> bool {
             | Rule::conf_opt
             | Rule::fly_opt
     )
-}
-
-fn keyword_of(r: Rule) -> Option<&'static str> {
-    Some(match r {
-        Rule::kw_size => "size",
-        Rule::kw_at => "at",
-        Rule::kw_on | Rule::on_off => "on",
-        Rule::kw_z => "z",
-        Rule::kw_box => "box",
-        Rule::kw_within => "within",
-        Rule::kw_in => "in",
-        Rule::axis => "joint",
-        _ => return None,
-    })
 }
 
 /// What the grammar wanted, in words, without repeats. Operators are never listed: they only
@@ -555,7 +665,7 @@ fn expected_phrases(positives: &[Rule]) -> Vec<String> {
         }
     }
     if options {
-        phrases.push("a motion option (`via`, `speed`, `accel`, `in`, `conf`, `fly`)".to_string());
+        phrases.push(ALL_OPTIONS.to_string());
     }
     let could_end =
         options || (phrases.is_empty() && (operators || positives.contains(&Rule::EOI)));
