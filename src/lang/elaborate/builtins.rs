@@ -25,6 +25,15 @@ const BUILTINS: &[(&str, &str)] = &[
     ("top", "top(block)"),
 ];
 
+/// The arguments of `p(...)` by name, for help lines.
+const POSE_SLOTS: &[&str] = &["x", "y", "z", "rx", "ry", "rz"];
+
+/// The offsets of `offset(...)` and `reltool(...)` by name.
+const DELTA_SLOTS: &[&str] = &["dx", "dy", "dz"];
+
+/// The arguments of `j(...)` by name.
+const JOINT_SLOTS: &[&str] = &["q1", "q2", "q3", "q4", "q5", "q6"];
+
 /// The names of the built-in functions.
 pub(crate) fn names() -> impl Iterator<Item = &'static str> {
     BUILTINS.iter().map(|(n, _)| *n)
@@ -85,19 +94,19 @@ impl Elaborator<'_> {
         let (l, a) = (Dim::LENGTH, Dim::ANGLE);
         match name {
             "p" => {
-                let v = self.bare_all(&args, &[l, l, l, a, a, a], ctx)?;
+                let v = self.bare_all(&args, &[l, l, l, a, a, a], POSE_SLOTS, signature, ctx)?;
                 Ok(Value::Pose(pose_from_xyz_euler(
                     [v[0], v[1], v[2]],
                     [v[3], v[4], v[5]],
                 )))
             }
             "j" => {
-                let v = self.bare_all(&args, &[a; 6], ctx)?;
+                let v = self.bare_all(&args, &[a; 6], JOINT_SLOTS, signature, ctx)?;
                 Ok(Value::Joints(Joints::from_column_slice(&v)))
             }
             "offset" => {
                 let pose = self.pose_arg(&args[0], ctx)?;
-                let d = self.bare_all(&args[1..], &[l; 3], ctx)?;
+                let d = self.bare_all(&args[1..], &[l; 3], DELTA_SLOTS, signature, ctx)?;
                 Ok(Value::Pose(Translation3::new(d[0], d[1], d[2]) * pose))
             }
             "above" => {
@@ -108,9 +117,9 @@ impl Elaborator<'_> {
             }
             "reltool" => {
                 let pose = self.pose_arg(&args[0], ctx)?;
-                let d = self.bare_all(&args[1..4], &[l; 3], ctx)?;
+                let d = self.bare_all(&args[1..4], &[l; 3], DELTA_SLOTS, signature, ctx)?;
                 let r = if args.len() == 7 {
-                    self.bare_all(&args[4..], &[a; 3], ctx)?
+                    self.bare_all(&args[4..], &[a; 3], &POSE_SLOTS[3..], signature, ctx)?
                 } else {
                     vec![0.0; 3]
                 };
@@ -138,17 +147,74 @@ impl Elaborator<'_> {
         }
     }
 
-    /// Lengths and angles where bare numbers mean mm and deg, one per argument.
+    /// Lengths and angles where bare numbers mean mm and deg, one per argument; `slots`
+    /// names each argument (`rx`) for the help when a length is given where an angle belongs
+    /// or the other way round.
     fn bare_all(
         &mut self,
         args: &[(Value, Span)],
         dims: &[Dim],
+        slots: &[&str],
+        signature: &str,
         ctx: &Ctx,
     ) -> Result<Vec<f64>, Reported> {
-        args.iter()
-            .zip(dims)
-            .map(|((v, s), d)| self.bare(v, *s, *d, ctx))
-            .collect()
+        let mut out = Vec::with_capacity(args.len());
+        for (k, ((v, s), d)) in args.iter().zip(dims).enumerate() {
+            if let Some(diag) = self.swapped_dimension(v, *s, *d, slots.get(k).copied(), signature)
+            {
+                return Err(self.report_in(ctx, diag));
+            }
+            out.push(self.bare(v, *s, *d, ctx)?);
+        }
+        Ok(out)
+    }
+
+    /// A length where an angle belongs (`p(300, 0, 200, 180mm, 0, 0)`) or an angle where a
+    /// length does: the error, naming the slot and what to write there.
+    fn swapped_dimension(
+        &self,
+        v: &Value,
+        span: Span,
+        dim: Dim,
+        slot: Option<&str>,
+        signature: &str,
+    ) -> Option<Diagnostic> {
+        let Value::Quantity(_, given) = *v else {
+            return None;
+        };
+        let (wanted, bare_unit, unit) = if dim == Dim::ANGLE && given == Dim::LENGTH {
+            ("an angle", "degrees", "deg")
+        } else if dim == Dim::LENGTH && given == Dim::ANGLE {
+            ("a length", "mm", "mm")
+        } else {
+            return None;
+        };
+        // The number as written, when the argument is a literal such as `180mm`.
+        let written = self.sources.snippet(span).trim();
+        let number = written
+            .find(|c: char| !(c.is_ascii_digit() || matches!(c, '.' | '-' | '+')))
+            .map(|end| &written[..end])
+            .filter(|n| n.parse::<f64>().is_ok());
+        let slot = slot.map_or_else(String::new, |s| format!("`{s}` of "));
+        let help = match number {
+            Some(n) => format!(
+                "{slot}`{signature}` is {wanted}: write `{n}` ({bare_unit}, as a bare number \
+                 is here) or `{n}{unit}`"
+            ),
+            None => format!(
+                "{slot}`{signature}` is {wanted}: give it {wanted}, e.g. `90` ({bare_unit}) or \
+                 `90{unit}`"
+            ),
+        };
+        Some(
+            Diagnostic::error(
+                Code::Unit,
+                span,
+                format!("expected {wanted}, found {}", given.article_name()),
+            )
+            .label(format!("this is {v}"))
+            .help(help),
+        )
     }
 
     /// A pose argument.

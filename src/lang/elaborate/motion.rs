@@ -262,19 +262,7 @@ impl Elaborator<'_> {
                     ),
                 )
                 .label("no unit");
-                let help = if n > 0.0 && n <= 1.0 {
-                    format!(
-                        "write `{}%` for a fraction of the limit, or e.g. {example}",
-                        crate::lang::value::short(n * 100.0)
-                    )
-                } else if n > 1.0 && n <= 100.0 {
-                    format!(
-                        "write `{}%` for a fraction of the limit, or e.g. {example}",
-                        crate::lang::value::short(n)
-                    )
-                } else {
-                    format!("write e.g. {example}")
-                };
+                let help = rate_help(n, dim, example);
                 let d = d.help(help);
                 Err(self.report_in(ctx, d))
             }
@@ -431,6 +419,49 @@ impl Elaborator<'_> {
             return Err(self.report_in(ctx, d));
         }
         Ok(x)
+    }
+}
+
+/// What to write for a bare number `n` where a ratio or a quantity of `dim` belongs
+/// (`speed 50`): both readings, each with what it means.
+fn rate_help(n: f64, dim: Dim, example: &str) -> String {
+    let unit = dim.example_unit().unwrap_or("");
+    let linear = dim == Dim::LINEAR_SPEED || dim == Dim::LINEAR_ACCEL;
+    let (ratio_of, quantity) = match (
+        linear,
+        dim == Dim::LINEAR_SPEED || dim == Dim::ANGULAR_SPEED,
+    ) {
+        (true, true) => (
+            "of the linear speed setting",
+            "for the tool's speed along the line",
+        ),
+        (true, false) => (
+            "of the linear acceleration setting",
+            "for the tool's acceleration",
+        ),
+        (false, true) => (
+            "of the arm's joint speed limits",
+            "to cap every joint's speed",
+        ),
+        (false, false) => (
+            "of the arm's joint acceleration limits",
+            "to cap every joint's acceleration",
+        ),
+    };
+    let short = crate::lang::value::short;
+    if n > 0.0 && n <= 100.0 {
+        let percent = short(if n <= 1.0 { n * 100.0 } else { n });
+        format!(
+            "write `{percent}%` for {percent}% {ratio_of}, or `{}{unit}` {quantity}",
+            short(n)
+        )
+    } else if n > 100.0 {
+        format!(
+            "write `{}{unit}` {quantity} (a ratio is at most 100%)",
+            short(n)
+        )
+    } else {
+        format!("write a value above zero, e.g. {example}")
     }
 }
 

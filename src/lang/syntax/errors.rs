@@ -33,14 +33,25 @@ pub(super) fn position(e: &Error<Rule>) -> usize {
 
 /// The diagnostic for a pest error in `text`.
 pub(super) fn describe(file: FileId, text: &str, e: &Error<Rule>) -> Diagnostic {
-    let at = position(e).min(text.len());
-    let found = found_at(text, at);
-    let span = Span::new(file, at, at + found.len().max(usize::from(at < text.len())));
+    let raw = position(e).min(text.len());
+    let found = found_at(text, raw);
+    let shown = shown_found(&found, text, raw);
+    // Where a line ends too soon, point just after its code, not after its comment.
+    let at = if found.is_empty() {
+        end_of_code(text, raw)
+    } else {
+        raw
+    };
+    let width = if found.is_empty() {
+        text[at..].chars().next().map_or(0, char::len_utf8)
+    } else {
+        found.len()
+    };
+    let span = Span::new(file, at, at + width);
     let positives: Vec<Rule> = match &e.variant {
         ErrorVariant::ParsingError { positives, .. } => positives.clone(),
         ErrorVariant::CustomError { .. } => Vec::new(),
     };
-    let shown = shown_found(&found, text, at);
     let line_start = text[..at].rfind('\n').map_or(0, |i| i + 1);
     let before = text[line_start..at].trim();
     let line_end = text[at..].find('\n').map_or(text.len(), |i| at + i);
@@ -51,7 +62,7 @@ pub(super) fn describe(file: FileId, text: &str, e: &Error<Rule>) -> Diagnostic 
     }
 
     // The file ends inside a `{ ... }` body.
-    if text[at..].trim().is_empty() {
+    if text[raw..].trim().is_empty() {
         if let Some(open) = super::unclosed_brace(text) {
             return Diagnostic::error(
                 Code::Syntax,
@@ -270,10 +281,23 @@ fn slot_from_context(before: &str) -> Option<&'static str> {
         "=" => "a value for the name",
         "z" => "a height such as `0mm`",
         "joint" | "linear" if before.starts_with("jerk") => "a jerk such as `2500deg/s^3`",
-        "joint" | "linear" if before.starts_with("speed") => "a speed such as `80%` or `100mm/s`",
+        "joint" if before.starts_with("speed") => "a speed such as `80%` or `60deg/s`",
+        "linear" if before.starts_with("speed") => "a speed such as `100mm/s`",
+        "joint" if before.starts_with("accel") => "an acceleration such as `80%` or `300deg/s^2`",
+        "linear" if before.starts_with("accel") => "an acceleration such as `500mm/s^2`",
         "accel" | "joint" | "linear" => "an acceleration such as `50%` or `500mm/s^2`",
         _ => return None,
     })
+}
+
+/// Just after the last character of code before `at` on its line (outside a comment), or `at`
+/// when the line has none.
+fn end_of_code(text: &str, at: usize) -> usize {
+    let line_start = text[..at].rfind('\n').map_or(0, |i| i + 1);
+    super::code_chars(&text[line_start..at])
+        .filter(|(_, c)| !c.is_whitespace())
+        .last()
+        .map_or(at, |(i, c)| line_start + i + c.len_utf8())
 }
 
 /// The offset of the last `(` in `line` that is not closed.

@@ -27,6 +27,23 @@ pub(super) fn internal(span: Span) -> Diagnostic {
     .help("please report this script; the parser and its grammar disagree")
 }
 
+/// The error for a literal too large to be a number (`1e999mm`), over the whole literal, with
+/// help that fits its unit.
+fn too_large(span: Span, written: &str, unit: Option<Unit>) -> Diagnostic {
+    use crate::lang::units::Dim;
+    let help = match unit.map(Unit::dim) {
+        Some(d) if d == Dim::LENGTH => {
+            "check the exponent: the arm reaches less than a metre, and `1e3mm` is one metre"
+        }
+        Some(d) if d == Dim::ANGLE => "check the exponent: a turn is `360deg`",
+        Some(d) if d == Dim::TIME => "check the exponent: `1e3s` is about 17 minutes",
+        _ => "check the exponent: a number is at most about 1.8e308, and `1e3` is 1000",
+    };
+    syntax_error(span, format!("`{written}` is too large to be a number"))
+        .label("beyond the largest number")
+        .help(help)
+}
+
 /// Lowering for one file. A statement that cannot be lowered is reported and left out, so
 /// the rest of the file still counts.
 pub(super) struct Lower {
@@ -466,18 +483,23 @@ impl Lower {
                 Ok(Expr { kind: e.kind, span })
             }
             Rule::quantity => {
+                let written = pair.as_str();
                 let mut inner = pair.into_inner();
-                let value = self.number(&self.next(&mut inner, span)?)?;
+                let number = self.next(&mut inner, span)?;
                 let unit_pair = self.next(&mut inner, span)?;
                 let unit = Unit::from_symbol(unit_pair.as_str()).ok_or_else(|| internal(span))?;
+                let value =
+                    Self::number(&number).ok_or_else(|| too_large(span, written, Some(unit)))?;
                 Ok(Expr {
                     kind: ExprKind::Quantity(value, unit),
                     span,
                 })
             }
             Rule::number => {
+                let written = pair.as_str();
                 let mut inner = pair.into_inner();
-                let value = self.number(&self.next(&mut inner, span)?)?;
+                let value = Self::number(&self.next(&mut inner, span)?)
+                    .ok_or_else(|| too_large(span, written, None))?;
                 Ok(Expr {
                     kind: ExprKind::Number(value),
                     span,
@@ -515,15 +537,9 @@ impl Lower {
         Ok(Call { name, args, span })
     }
 
-    fn number(&self, pair: &Pair<'_, Rule>) -> Result<f64> {
-        let span = self.span(pair);
-        match pair.as_str().parse::<f64>() {
-            Ok(v) if v.is_finite() => Ok(v),
-            _ => Err(
-                syntax_error(span, format!("`{}` is too large a number", pair.as_str()))
-                    .label("not a finite number"),
-            ),
-        }
+    /// The value of a number literal; `None` when it is too large to be one (`1e999`).
+    fn number(pair: &Pair<'_, Rule>) -> Option<f64> {
+        pair.as_str().parse::<f64>().ok().filter(|v| v.is_finite())
     }
 
     fn ident(&self, pair: Pair<'_, Rule>) -> Ident {
