@@ -20,7 +20,7 @@ struct Fs;
 
 impl Loader for Fs {
     fn load(&self, path: &Path) -> std::io::Result<String> {
-        std::fs::read_to_string(path)
+        std::fs::read(path).and_then(armscript::lang::source::decode_io)
     }
 }
 

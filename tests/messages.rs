@@ -68,3 +68,11 @@ fn carriage_returns_alone_end_lines_in_reports_and_json() {
     let d = l.diagnostics.iter().next().expect("one error");
     assert_eq!(to_json(d, &l.sources).line, 3);
 }
+
+#[test]
+fn a_binary_file_given_to_arm_check_says_so() {
+    let out = crate::common::arm(&["check", "tests/bad/lib/not_a_script.png"]);
+    assert_eq!(crate::common::code(&out), 2);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("it holds binary data"), "{err}");
+}

@@ -110,6 +110,100 @@ impl SourceFile {
     }
 }
 
+/// Why the bytes of a file are not a script's text.
+#[derive(Clone, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum NotText {
+    /// Binary data: a NUL byte at this offset (an image, an archive, a compiled file).
+    Binary {
+        /// Offset of the first NUL byte.
+        at: usize,
+    },
+    /// Text saved as UTF-16 (a byte-order mark says so, or every other byte is NUL).
+    Utf16,
+    /// Bytes that are not UTF-8 at this place: text saved in another encoding.
+    NotUtf8 {
+        /// 1-based line of the first bad byte.
+        line: usize,
+        /// 1-based column, in characters, of the first bad byte.
+        column: usize,
+        /// The byte.
+        byte: u8,
+    },
+}
+
+impl fmt::Display for NotText {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            NotText::Binary { at } => write!(f, "it holds binary data (a NUL byte at byte {at})"),
+            NotText::Utf16 => f.write_str("it is saved as UTF-16, not UTF-8"),
+            NotText::NotUtf8 { line, column, byte } => write!(
+                f,
+                "it is not UTF-8 text (byte 0x{byte:02X} at line {line}, column {column})"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for NotText {}
+
+impl NotText {
+    /// What to do about it, for a help line.
+    pub fn help(&self) -> &'static str {
+        match self {
+            NotText::Binary { .. } => "a script is a text file; check the path",
+            NotText::Utf16 => "save it as UTF-8 (plain text)",
+            NotText::NotUtf8 { .. } => {
+                "save it as UTF-8; an editor set to another encoding (GBK, Latin-1) writes such \
+                 bytes"
+            }
+        }
+    }
+}
+
+/// The text of a file from its bytes: UTF-8, or why it is not a script's text.
+pub fn decode(bytes: Vec<u8>) -> Result<String, NotText> {
+    if bytes.starts_with(&[0xff, 0xfe]) || bytes.starts_with(&[0xfe, 0xff]) {
+        return Err(NotText::Utf16);
+    }
+    let nuls = bytes.iter().filter(|b| **b == 0).count();
+    if nuls > 0 && nuls * 4 >= bytes.len() && bytes.len() >= 4 {
+        // Every other byte NUL: ASCII in UTF-16.
+        let odd = bytes.iter().skip(1).step_by(2).filter(|b| **b == 0).count();
+        let even = bytes.iter().step_by(2).filter(|b| **b == 0).count();
+        if odd.max(even) * 2 >= bytes.len() * 9 / 10 {
+            return Err(NotText::Utf16);
+        }
+    }
+    match String::from_utf8(bytes) {
+        Ok(text) => match text.find('\0') {
+            // A stray NUL in a text is reported at its place; many mean binary data.
+            Some(at) if nuls > 8 => Err(NotText::Binary { at }),
+            _ => Ok(text),
+        },
+        Err(e) => {
+            let bytes = e.as_bytes();
+            let at = e.utf8_error().valid_up_to();
+            if let Some(nul) = bytes.iter().position(|b| *b == 0) {
+                return Err(NotText::Binary { at: nul });
+            }
+            let good = String::from_utf8_lossy(&bytes[..at]);
+            let line_start = good.rfind('\n').map_or(0, |i| i + 1);
+            Err(NotText::NotUtf8 {
+                line: good.matches('\n').count() + 1,
+                column: good[line_start..].chars().count() + 1,
+                byte: bytes.get(at).copied().unwrap_or(0),
+            })
+        }
+    }
+}
+
+/// Reads through [`decode`] for a [`Loader`](crate::lang::Loader): why the bytes are not text
+/// travels inside an `InvalidData` error, where the language finds it again.
+pub fn decode_io(bytes: Vec<u8>) -> std::io::Result<String> {
+    decode(bytes).map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidData, e))
+}
+
 /// The text with every line ending a line feed: a carriage return on its own (old Mac
 /// editors, some PDF copies) becomes `\n`, so lines are counted, shown and parsed as the
 /// editor shows them. `\r\n` stays as it is. Both are one byte, so every offset stays valid.
@@ -226,6 +320,32 @@ mod tests {
         assert_eq!(f.line_column(7), (2, 4));
         assert_eq!(f.line_column(8), (3, 1));
         assert_eq!(map.location(Span::new(id, 4, 5)).to_string(), "a.arm:2:2");
+    }
+
+    #[test]
+    fn bytes_that_are_not_a_script_say_what_they_are() {
+        assert_eq!(decode(b"wait 1s\n".to_vec()).as_deref(), Ok("wait 1s\n"));
+        let png = [
+            &[0x89, b'P', b'N', b'G', 0x0d, 0x0a, 0x1a, 0x0a][..],
+            &[0; 16],
+        ]
+        .concat();
+        assert_eq!(decode(png), Err(NotText::Binary { at: 8 }));
+        let utf16: Vec<u8> = "home\n".bytes().flat_map(|b| [b, 0]).collect();
+        assert_eq!(decode(utf16), Err(NotText::Utf16));
+        assert_eq!(decode(vec![0xff, 0xfe, b'h', 0]), Err(NotText::Utf16));
+        // `log "等"` saved in GBK.
+        let gbk = b"home\nlog \"\xb5\xc8\"\n".to_vec();
+        assert_eq!(
+            decode(gbk),
+            Err(NotText::NotUtf8 {
+                line: 2,
+                column: 6,
+                byte: 0xb5
+            })
+        );
+        // One NUL in a script is the script's problem, reported at its place.
+        assert!(decode(b"wait 1s\0\n".to_vec()).is_ok());
     }
 
     #[test]

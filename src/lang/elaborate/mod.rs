@@ -321,64 +321,41 @@ impl<'a> Elaborator<'a> {
         let importer = self.sources.file(ctx.env.file).path.clone();
         let resolved = normalize(&importer.parent().unwrap_or(Path::new("")).join(path));
         let identity = self.loader.identity(&resolved);
-        let file =
-            match self.identities.get(&identity).copied() {
-                Some(file) if self.loading.contains(&file) => {
-                    let chain: Vec<String> = self
-                        .loading
-                        .iter()
-                        .map(|f| self.sources.file(*f).name())
-                        .chain(std::iter::once(resolved.display().to_string()))
-                        .collect();
-                    let d = Diagnostic::error(Code::Import, path_span, "import cycle")
-                        .label("imports a file that is already being imported")
-                        .help(format!(
-                            "the imports form a cycle: {}; move the shared declarations into a \
+        let file = match self.identities.get(&identity).copied() {
+            Some(file) if self.loading.contains(&file) => {
+                let chain: Vec<String> = self
+                    .loading
+                    .iter()
+                    .map(|f| self.sources.file(*f).name())
+                    .chain(std::iter::once(resolved.display().to_string()))
+                    .collect();
+                let d = Diagnostic::error(Code::Import, path_span, "import cycle")
+                    .label("imports a file that is already being imported")
+                    .help(format!(
+                        "the imports form a cycle: {}; move the shared declarations into a \
                          file that both import",
-                            chain.join(" -> ")
-                        ));
+                        chain.join(" -> ")
+                    ));
+                self.report(d);
+                return;
+            }
+            Some(file) => file,
+            None => match self.loader.load(&resolved) {
+                Ok(text) => {
+                    let file = self.add_file(resolved.clone(), &text);
+                    self.identities.insert(identity, file);
+                    self.loading.push(file);
+                    self.elaborate_file(file, mode);
+                    self.loading.pop();
+                    file
+                }
+                Err(e) => {
+                    let d = self.unreadable_import(&e, path, &resolved, &importer, path_span, ctx);
                     self.report(d);
                     return;
                 }
-                Some(file) => file,
-                None => match self.loader.load(&resolved) {
-                    Ok(text) => {
-                        let file = self.add_file(resolved.clone(), &text);
-                        self.identities.insert(identity, file);
-                        self.loading.push(file);
-                        self.elaborate_file(file, mode);
-                        self.loading.pop();
-                        file
-                    }
-                    Err(e) => {
-                        let dir = importer
-                            .parent()
-                            .map_or_else(String::new, |p| p.display().to_string());
-                        let d = Diagnostic::error(
-                        Code::Import,
-                        path_span,
-                        format!("cannot read `{}`: {e}", resolved.display()),
-                    )
-                    .label("imported here")
-                    .help(if ctx.env.file.0 as usize == 0 && importer == Path::new("<repl>") {
-                        "paths typed at the prompt are relative to the directory the session \
-                         was started in"
-                            .to_string()
-                    } else {
-                        format!(
-                            "import paths are relative to the importing file{}",
-                            if dir.is_empty() {
-                                String::new()
-                            } else {
-                                format!(", here `{dir}/`")
-                            }
-                        )
-                    });
-                        self.report(d);
-                        return;
-                    }
-                },
-            };
+            },
+        };
         let exported: Vec<(String, scope::Entry)> = self.modules[file.0 as usize]
             .iter()
             .map(|(k, v)| (k.clone(), v.clone()))
@@ -394,19 +371,98 @@ impl<'a> Elaborator<'a> {
                     continue;
                 }
                 let first = existing.info.span;
-                let d = Diagnostic::error(
-                    Code::Rebind,
-                    path_span,
-                    format!("`{name}` is imported, but already bound in this file"),
-                )
-                .label(format!("brings in another `{name}`"))
-                .with_secondary(first, "bound here")
-                .help("rename one of them");
+                let d = if first.file == ctx.env.file {
+                    Diagnostic::error(
+                        Code::Rebind,
+                        path_span,
+                        format!("`{name}` is imported, but already bound in this file"),
+                    )
+                    .label(format!("brings in another `{name}`"))
+                    .with_secondary(first, "bound here")
+                    .help("rename one of them")
+                } else {
+                    // Both come from imports: say which two files bind it.
+                    let a = self.sources.file(first.file).name();
+                    let b = self.sources.file(entry.info.span.file).name();
+                    Diagnostic::error(
+                        Code::Rebind,
+                        path_span,
+                        format!("`{name}` is bound by two imported files, `{a}` and `{b}`"),
+                    )
+                    .label(format!("brings in a second `{name}`"))
+                    .with_secondary(first, format!("`{name}` from `{a}`"))
+                    .with_secondary(entry.info.span, format!("`{name}` from `{b}`"))
+                    .help(format!(
+                        "rename one of them, or keep `{name}` in one file and import that file \
+                         from the other"
+                    ))
+                };
                 self.report(d);
                 continue;
             }
             self.modules[target].insert(name, entry);
         }
+    }
+
+    /// The error for an import that cannot be read: a folder, a file that is not text, one
+    /// that does not exist.
+    fn unreadable_import(
+        &self,
+        e: &std::io::Error,
+        written: &str,
+        resolved: &Path,
+        importer: &Path,
+        path_span: Span,
+        ctx: &Ctx,
+    ) -> Diagnostic {
+        let shown = resolved.display();
+        let not_text = e
+            .get_ref()
+            .and_then(|inner| inner.downcast_ref::<super::source::NotText>());
+        let relative = || {
+            let dir = importer
+                .parent()
+                .map_or_else(String::new, |p| p.display().to_string());
+            if ctx.env.file.0 as usize == 0 && importer == Path::new("<repl>") {
+                "paths typed at the prompt are relative to the directory the session was started \
+                 in"
+                .to_string()
+            } else if dir.is_empty() {
+                "import paths are relative to the importing file".to_string()
+            } else {
+                format!("import paths are relative to the importing file, here `{dir}/`")
+            }
+        };
+        let (message, help) = match (e.kind(), not_text) {
+            (_, Some(why)) => (
+                format!("`{shown}` is not a script: {why}"),
+                why.help().to_string(),
+            ),
+            (std::io::ErrorKind::IsADirectory, _) => (
+                format!("`{shown}` is a folder, not a script"),
+                format!(
+                    "import a script in it, e.g. `import \"{}/scene.arm\"`",
+                    written.trim_end_matches('/')
+                ),
+            ),
+            (std::io::ErrorKind::InvalidData, None) => (
+                format!("`{shown}` is not a script: it is not UTF-8 text"),
+                "a script is a text file saved as UTF-8; check the path, or save it as UTF-8"
+                    .to_string(),
+            ),
+            (std::io::ErrorKind::NotFound, _) => (
+                format!("cannot read `{shown}`: there is no such file"),
+                relative(),
+            ),
+            (std::io::ErrorKind::PermissionDenied, _) => (
+                format!("cannot read `{shown}`: permission denied"),
+                "check the file's permissions".to_string(),
+            ),
+            _ => (format!("cannot read `{shown}`: {e}"), relative()),
+        };
+        Diagnostic::error(Code::Import, path_span, message)
+            .label("imported here")
+            .help(help)
     }
 
     /// A `{ ... }` body: a new scope, and settings that end with it.

@@ -95,14 +95,19 @@ impl Elaborator<'_> {
         };
         if let Some(existing) = frame.get(&name.name) {
             let first = existing.info.span;
-            let d = Diagnostic::error(
-                Code::Rebind,
-                name.span,
-                format!("`{}` is already bound in this scope", name.name),
-            )
-            .label("bound again here")
-            .with_secondary(first, "first bound here")
-            .help("names are immutable; choose another name, or bind it in an inner body");
+            let message = if first.file == name.span.file {
+                format!("`{}` is already bound in this scope", name.name)
+            } else {
+                format!(
+                    "`{}` is already bound: `{}`, which this file imports, binds it",
+                    name.name,
+                    self.sources.file(first.file).name()
+                )
+            };
+            let d = Diagnostic::error(Code::Rebind, name.span, message)
+                .label("bound again here")
+                .with_secondary(first, "first bound here")
+                .help("names are immutable; choose another name, or bind it in an inner body");
             return Err(self.report(d));
         }
         if super::builtins::is_builtin(&name.name) {
