@@ -21,6 +21,7 @@ mod euler;
 mod kinematics;
 mod language;
 mod link_input;
+mod messages;
 mod plan;
 mod repl;
 mod robustness;
