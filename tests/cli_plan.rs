@@ -303,7 +303,7 @@ fn a_csv_too_large_for_its_rate_is_refused_before_anything_is_written() {
         .and_then(|r| r.parse().ok())
         .expect("a rate to give");
     // The rate it names fits, and is not far below the most that would (two digits).
-    let rows = 1728000.504 * rate + 1.0;
+    let rows = 1_728_000.504 * rate + 1.0;
     assert!(rows <= 4e6 && rows > 0.9 * 4e6, "{rows} rows at {rate} Hz");
     // A short plan at the same rate is written as before.
     let out = arm(&["plan", "scripts/square.arm", "--csv", csv_arg]);

@@ -162,6 +162,7 @@ impl NotText {
 }
 
 /// The text of a file from its bytes: UTF-8, or why it is not a script's text.
+#[allow(clippy::naive_bytecount)] // a script is small; not worth a crate
 pub fn decode(bytes: Vec<u8>) -> Result<String, NotText> {
     if bytes.starts_with(&[0xff, 0xfe]) || bytes.starts_with(&[0xfe, 0xff]) {
         return Err(NotText::Utf16);

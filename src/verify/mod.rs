@@ -23,7 +23,7 @@ use crate::lang::mission::{InstructionKind, Mission};
 use crate::lang::value::short;
 use crate::plan::line::LineProfile;
 use crate::plan::spline::JointState;
-use crate::plan::trajectory::{EventKind, Motion, Trajectory};
+use crate::plan::trajectory::{EventKind, Motion, Segment, Trajectory};
 use crate::robot::{DOF, Joints, Robot, Singularities};
 use crate::state::ArmState;
 use crate::world::World;
@@ -139,7 +139,7 @@ pub fn verify(
                 .push(too_much_work(mission, seg.instruction));
             return report;
         }
-        let mut samples = Samples::new(seg, allowance);
+        let mut samples = Samples::new(seg, &allowance);
         for (t, state) in samples.by_ref() {
             report.samples += 1;
             let time = seg.start + t;
@@ -191,6 +191,21 @@ pub fn verify(
             .peak_acceleration_ratio
             .max(report.peaks[k].acceleration);
     }
+    report_worst(mission, worst_limit, worst_line, &mut report);
+    collisions(
+        trajectory,
+        mission,
+        robot,
+        start,
+        &speeds,
+        work,
+        &mut report,
+    );
+    report
+}
+
+/// The worst limit excess (a planner fault) and the worst line error of each instruction.
+fn report_worst(mission: &Mission, worst_limit: Worst, worst_line: Worst, report: &mut Report) {
     for (i, worst) in worst_limit.into_iter().enumerate() {
         if let Some((_, message, time)) = worst {
             report.diagnostics.push(at(
@@ -218,16 +233,6 @@ pub fn verify(
             ));
         }
     }
-    collisions(
-        trajectory,
-        mission,
-        robot,
-        start,
-        &speeds,
-        work,
-        &mut report,
-    );
-    report
 }
 
 /// The error for a mission whose dense checks would take more than [`MAX_WORK`] samples and
@@ -567,17 +572,23 @@ fn collisions(
         }
         // An event happens after the arm has been probed where it is (which also probes the
         // start of a mission that begins with one).
-        let event = seg.event.and_then(|e| trajectory.events.get(e));
-        if let Some(EventKind::Suction(on)) = event.map(|e| &e.kind) {
-            let flange = robot.flange(&seg.sample(0.0).q);
-            world.switch_suction(*on, &flange, robot.suction());
-            changed = true;
-        }
+        changed |= switch(trajectory, seg, robot, &mut world);
     }
     let end = trajectory.sample(trajectory.duration()).state.q;
     world.carry(&robot.flange(&end));
     report.world = Some(world);
     report_hits(first_hit, mission, report);
+}
+
+/// Carries out a suction switch at the start of `seg`, if it has one: whether it had.
+fn switch(trajectory: &Trajectory, seg: &Segment, robot: &Robot, world: &mut World) -> bool {
+    let event = seg.event.and_then(|e| trajectory.events.get(e));
+    let Some(EventKind::Suction(on)) = event.map(|e| &e.kind) else {
+        return false;
+    };
+    let flange = robot.flange(&seg.sample(0.0).q);
+    world.switch_suction(*on, &flange, robot.suction());
+    true
 }
 
 /// One collision error per instruction: where it first touched, and how deep it went.

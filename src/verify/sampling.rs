@@ -105,10 +105,10 @@ pub(super) struct Samples<'s> {
 
 impl<'s> Samples<'s> {
     /// The samples of `segment` under `allowance`.
-    pub(super) fn new(segment: &'s Segment, allowance: Allowance) -> Samples<'s> {
+    pub(super) fn new(segment: &'s Segment, allowance: &Allowance) -> Samples<'s> {
         Samples {
             segment,
-            allowance,
+            allowance: *allowance,
             last: None,
             step: SAMPLE_PERIOD,
             done: false,
@@ -130,7 +130,7 @@ impl Iterator for Samples<'_> {
             let first = self.segment.sample(0.0);
             self.taken += 1;
             self.done = duration <= 0.0;
-            self.last = Some((0.0, first.clone()));
+            self.last = Some((0.0, first));
             return Some((0.0, first));
         };
         let t0 = *t0;
@@ -155,7 +155,7 @@ impl Iterator for Samples<'_> {
         // least in proportion to the step), at most twice as far.
         self.step = (step * 0.8 / used.max(0.4)).clamp(SAMPLE_PERIOD, MAX_STEP);
         self.done = t >= duration;
-        self.last = Some((t, state.clone()));
+        self.last = Some((t, state));
         Some((t, state))
     }
 }
@@ -200,7 +200,7 @@ mod tests {
         let robot = Robot::zju1();
         let allowance = Allowance::new(&robot);
         let slow = motion(10.0, 3600.0);
-        let mut samples = Samples::new(&slow, allowance);
+        let mut samples = Samples::new(&slow, &allowance);
         let times: Vec<f64> = samples.by_ref().map(|(t, _)| t).collect();
         assert_eq!(times.first(), Some(&0.0));
         assert_eq!(times.last(), Some(&slow.duration));
@@ -209,7 +209,7 @@ mod tests {
         assert!(samples.taken < 2 * times.len(), "{}", samples.taken);
         // Fast: wherever a joint moves at a tenth of a limit or more, every period.
         let fast = motion(60.0, 0.0);
-        let samples: Vec<_> = Samples::new(&fast, allowance).collect();
+        let samples: Vec<_> = Samples::new(&fast, &allowance).collect();
         let mut busy = 0;
         for pair in samples.windows(2) {
             let ((ta, a), (tb, _)) = (&pair[0], &pair[1]);
@@ -229,7 +229,7 @@ mod tests {
         let allowance = Allowance::new(&robot);
         for (degrees, seconds) in [(10.0, 3600.0), (90.0, 60.0), (1.0, 5.0), (120.0, 0.0)] {
             let seg = motion(degrees, seconds);
-            let samples: Vec<_> = Samples::new(&seg, allowance).collect();
+            let samples: Vec<_> = Samples::new(&seg, &allowance).collect();
             for pair in samples.windows(2) {
                 let ((ta, a), (tb, b)) = (&pair[0], &pair[1]);
                 assert!(tb > ta);
@@ -254,7 +254,7 @@ mod tests {
             tool: Isometry3::identity(),
             event: None,
         };
-        let times: Vec<f64> = Samples::new(&hold, Allowance::new(&robot))
+        let times: Vec<f64> = Samples::new(&hold, &Allowance::new(&robot))
             .map(|(t, _)| t)
             .collect();
         assert_eq!(times, vec![0.0, 86_400.0]);

@@ -365,7 +365,7 @@ impl<'a> Elaborator<'a> {
                     file
                 }
                 Err(e) => {
-                    let d = self.unreadable_import(&e, path, &resolved, &importer, path_span, ctx);
+                    let d = Self::unreadable_import(&e, path, &resolved, &importer, path_span, ctx);
                     self.report(d);
                     return;
                 }
@@ -422,7 +422,6 @@ impl<'a> Elaborator<'a> {
     /// The error for an import that cannot be read: a folder, a file that is not text, one
     /// that does not exist.
     fn unreadable_import(
-        &self,
         e: &std::io::Error,
         written: &str,
         resolved: &Path,

@@ -32,6 +32,7 @@ pub(super) fn position(e: &Error<Rule>) -> usize {
 }
 
 /// The diagnostic for a pest error in `text`.
+#[allow(clippy::too_many_lines)] // one match over what pest expected, each case in words
 pub(super) fn describe(file: FileId, text: &str, e: &Error<Rule>) -> Diagnostic {
     let raw = position(e).min(text.len());
     let found = found_at(text, raw);
