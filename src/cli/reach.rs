@@ -181,6 +181,23 @@ struct Spread {
     high: f64,
 }
 
+/// One line of the summary: where `kind` is (`span` words its range), or nowhere.
+fn list(
+    text: &mut String,
+    width: usize,
+    kind: Reach,
+    s: &Spread,
+    span: impl Fn(String, String) -> String,
+) {
+    let place = if s.cells == 0 {
+        "nowhere".to_string()
+    } else {
+        let range = span(compact(s.low, 0), compact(s.high, 0));
+        format!("{range} ({} cells)", s.cells)
+    };
+    let _ = writeln!(text, "  {:<width$}  {place}", kind.words());
+}
+
 /// The spread of `kind` over `view`, measuring each cell by `measure`.
 fn spread(view: &View, kind: Reach, measure: impl Fn(&nalgebra::Vector3<f64>) -> f64) -> Spread {
     let mut s = Spread {
@@ -222,40 +239,16 @@ fn summary(map: &ReachMap) -> String {
     let _ = writeln!(text, "top view at z = {} mm:", compact(map.z, 3));
     for kind in LISTED {
         let s = spread(&map.top, kind, radius);
-        let _ = writeln!(
-            text,
-            "  {:<width$}  {}",
-            kind.words(),
-            if s.cells == 0 {
-                "nowhere".to_string()
-            } else {
-                format!(
-                    "{} to {} mm from joint 1's axis ({} cells)",
-                    compact(s.low, 0),
-                    compact(s.high, 0),
-                    s.cells
-                )
-            }
-        );
+        list(&mut text, width, kind, &s, |low, high| {
+            format!("{low} to {high} mm from joint 1's axis")
+        });
     }
     let _ = writeln!(text, "side view in the plane y = 0:");
     for kind in LISTED {
         let s = spread(&map.side, kind, |p| p.z);
-        let _ = writeln!(
-            text,
-            "  {:<width$}  {}",
-            kind.words(),
-            if s.cells == 0 {
-                "nowhere".to_string()
-            } else {
-                format!(
-                    "z from {} to {} mm ({} cells)",
-                    compact(s.low, 0),
-                    compact(s.high, 0),
-                    s.cells
-                )
-            }
-        );
+        list(&mut text, width, kind, &s, |low, high| {
+            format!("z from {low} to {high} mm")
+        });
     }
     text
 }
