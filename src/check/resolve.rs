@@ -291,11 +291,29 @@ fn line_end(
     if let Some(s) = found {
         return Ok(s.joints);
     }
-    let others: Vec<String> = report
+    let mut others: Vec<String> = Vec::new();
+    for s in report.solutions.iter() {
+        let b = s.branch.to_string();
+        if !others.contains(&b) {
+            others.push(b);
+        }
+    }
+    // A target on a singularity, where two branches meet: say so.
+    let on: Vec<&str> = report
         .solutions
         .iter()
-        .map(|s| s.branch.to_string())
-        .collect();
+        .flat_map(|s| s.singular.names())
+        .fold(Vec::new(), |mut v, n| {
+            if !v.contains(&n) {
+                v.push(n);
+            }
+            v
+        });
+    let on = if on.is_empty() {
+        String::new()
+    } else {
+        format!(" (the target lies on the {} singularity)", on.join(" and "))
+    };
     let why = report
         .misses
         .iter()
@@ -308,7 +326,7 @@ fn line_end(
     )
     .label(format!("not reachable on {branch}{why}"))
     .help(format!(
-        "the pose is reachable only as {}; get there with `moveJ`, or start the line from \
+        "the pose is reachable only as {}{on}; get there with `moveJ`, or start the line from \
          another configuration",
         others.join(", ")
     )))

@@ -430,7 +430,10 @@ impl Planner<'_> {
             Ok(path) => Some(path),
             Err(e) => {
                 let instruction = &self.mission.instructions[m.index];
-                let d = line_error(&e, m.mv.target.span, &branch.to_string());
+                let length = (end.translation.vector
+                    - tooled.fk(&m.resolved.start).translation.vector)
+                    .norm();
+                let d = line_error(&e, m.mv.target.span, &branch.to_string(), length);
                 self.report(instruction, d);
                 None
             }
@@ -1111,8 +1114,16 @@ fn too_short(span: crate::lang::source::Span, asked: f64, shortest: f64) -> Diag
     ))
 }
 
-/// The diagnostic for a line that cannot be drawn.
-fn line_error(e: &LineError, span: crate::lang::source::Span, branch: &str) -> Diagnostic {
+/// The diagnostic for a line that cannot be drawn. `length` is the line's, mm. Whatever
+/// happens as a line runs into a singularity (it comes too near, a joint jumps across it, the
+/// wrist centre passes inside the shoulder's reach round the base axis) is an
+/// `arm::singularity`.
+fn line_error(
+    e: &LineError,
+    span: crate::lang::source::Span,
+    branch: &str,
+    length: f64,
+) -> Diagnostic {
     // `12 mm from its start`, or for a line that only turns the tool, `30 deg into its turn`.
     let from_start = |at: &Place| {
         if at.moves {
@@ -1128,7 +1139,30 @@ fn line_error(e: &LineError, span: crate::lang::source::Span, branch: &str) -> D
             format!("{:.0} deg into the turn", rad_to_deg(at.rad))
         }
     };
+    // A place within a grid step or two of the end (1 mm, or 1% of a long line).
+    let at_end = |at: &Place| at.moves && length - at.mm <= (0.01 * length).max(1.5);
     match e {
+        LineError::Unreachable {
+            at,
+            error:
+                IkError::OutOfReach {
+                    failure: crate::robot::ReachFailure::NearBaseAxis,
+                    by_mm,
+                },
+        } => Diagnostic::error(
+            Code::Singularity,
+            span,
+            format!(
+                "the line runs into the shoulder singularity {}",
+                from_start(at)
+            ),
+        )
+        .label(place(at))
+        .help(format!(
+            "past it the wrist centre would be {by_mm:.1} mm too close to joint 1's axis for any \
+             configuration; keep the line farther from the base axis, or reach the target with \
+             `moveJ`"
+        )),
         LineError::Unreachable { at, error } => {
             let (code, what, help) = match error {
                 IkError::JointLimit { joint, limit, .. } => (
@@ -1157,10 +1191,17 @@ fn line_error(e: &LineError, span: crate::lang::source::Span, branch: &str) -> D
         LineError::Singular { at, which } => Diagnostic::error(
             Code::Singularity,
             span,
-            format!(
-                "the line passes through the {which} singularity {}",
-                from_start(at)
-            ),
+            if at_end(at) {
+                format!(
+                    "the line runs into the {which} singularity at its end ({})",
+                    from_start(at)
+                )
+            } else {
+                format!(
+                    "the line passes through the {which} singularity {}",
+                    from_start(at)
+                )
+            },
         )
         .label(place(at))
         .help(format!(
@@ -1169,12 +1210,20 @@ fn line_error(e: &LineError, span: crate::lang::source::Span, branch: &str) -> D
             singularity_words(which)
         )),
         LineError::Jump { at, joint, near } => Diagnostic::error(
-            Code::Branch,
+            Code::Singularity,
             span,
-            format!(
-                "the line would make joint {joint} jump at {}",
-                from_start(at)
-            ),
+            if at_end(at) {
+                format!(
+                    "the line runs into the {near} singularity at its end ({}): joint {joint} \
+                     would jump there",
+                    from_start(at)
+                )
+            } else {
+                format!(
+                    "the line passes the {near} singularity {}: joint {joint} would jump there",
+                    from_start(at)
+                )
+            },
         )
         .label(place(at))
         .help(format!(
