@@ -39,7 +39,7 @@ fn a_huge_line_is_cut_around_the_error_not_echoed() {
     // The place is the real one, in characters.
     assert!(out.contains("main.arm:2:9"), "{out}");
     assert!(out.contains("main.arm:3:6"), "{out}");
-    for d in l.diagnostics.iter() {
+    for d in &l.diagnostics {
         let json = to_json(d, &l.sources);
         assert!(
             json.message.len() < 200 && json.help.len() < 300,

@@ -166,7 +166,7 @@ pub fn decode(bytes: Vec<u8>) -> Result<String, NotText> {
     if bytes.starts_with(&[0xff, 0xfe]) || bytes.starts_with(&[0xfe, 0xff]) {
         return Err(NotText::Utf16);
     }
-    let nuls = bytes.iter().filter(|b| **b == 0).count();
+    let nuls = bytes.iter().fold(0, |n, b| n + usize::from(*b == 0));
     if nuls > 0 && nuls * 4 >= bytes.len() && bytes.len() >= 4 {
         // Every other byte NUL: ASCII in UTF-16.
         let odd = bytes.iter().skip(1).step_by(2).filter(|b| **b == 0).count();

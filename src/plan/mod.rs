@@ -1149,20 +1149,7 @@ fn line_error(
                     failure: crate::robot::ReachFailure::NearBaseAxis,
                     by_mm,
                 },
-        } => Diagnostic::error(
-            Code::Singularity,
-            span,
-            format!(
-                "the line runs into the shoulder singularity {}",
-                from_start(at)
-            ),
-        )
-        .label(place(at))
-        .help(format!(
-            "past it the wrist centre would be {by_mm:.1} mm too close to joint 1's axis for any \
-             configuration; keep the line farther from the base axis, or reach the target with \
-             `moveJ`"
-        )),
+        } => into_the_shoulder(span, &from_start(at), &place(at), *by_mm),
         LineError::Unreachable { at, error } => {
             let (code, what, help) = match error {
                 IkError::JointLimit { joint, limit, .. } => (
@@ -1232,6 +1219,27 @@ fn line_error(
             singularity_words(near)
         )),
     }
+}
+
+/// A line whose wrist centre would pass inside what the shoulder reaches round the base axis:
+/// it runs into the shoulder singularity on the way.
+fn into_the_shoulder(
+    span: crate::lang::source::Span,
+    from_start: &str,
+    place: &str,
+    by_mm: f64,
+) -> Diagnostic {
+    Diagnostic::error(
+        Code::Singularity,
+        span,
+        format!("the line runs into the shoulder singularity {from_start}"),
+    )
+    .label(place)
+    .help(format!(
+        "past it the wrist centre would be {by_mm:.1} mm too close to joint 1's axis for any \
+         configuration; keep the line farther from the base axis, or reach the target with \
+         `moveJ`"
+    ))
 }
 
 /// `turns the tool 20 deg over 100 mm`.

@@ -350,7 +350,7 @@ impl<'a> Elaborator<'a> {
                     file
                 }
                 Err(e) => {
-                    let d = self.unreadable_import(&e, path, &resolved, &importer, path_span, ctx);
+                    let d = unreadable_import(&e, path, &resolved, &importer, path_span, ctx);
                     self.report(d);
                     return;
                 }
@@ -402,67 +402,6 @@ impl<'a> Elaborator<'a> {
             }
             self.modules[target].insert(name, entry);
         }
-    }
-
-    /// The error for an import that cannot be read: a folder, a file that is not text, one
-    /// that does not exist.
-    fn unreadable_import(
-        &self,
-        e: &std::io::Error,
-        written: &str,
-        resolved: &Path,
-        importer: &Path,
-        path_span: Span,
-        ctx: &Ctx,
-    ) -> Diagnostic {
-        let shown = resolved.display();
-        let not_text = e
-            .get_ref()
-            .and_then(|inner| inner.downcast_ref::<super::source::NotText>());
-        let relative = || {
-            let dir = importer
-                .parent()
-                .map_or_else(String::new, |p| p.display().to_string());
-            if ctx.env.file.0 as usize == 0 && importer == Path::new("<repl>") {
-                "paths typed at the prompt are relative to the directory the session was started \
-                 in"
-                .to_string()
-            } else if dir.is_empty() {
-                "import paths are relative to the importing file".to_string()
-            } else {
-                format!("import paths are relative to the importing file, here `{dir}/`")
-            }
-        };
-        let (message, help) = match (e.kind(), not_text) {
-            (_, Some(why)) => (
-                format!("`{shown}` is not a script: {why}"),
-                why.help().to_string(),
-            ),
-            (std::io::ErrorKind::IsADirectory, _) => (
-                format!("`{shown}` is a folder, not a script"),
-                format!(
-                    "import a script in it, e.g. `import \"{}/scene.arm\"`",
-                    written.trim_end_matches('/')
-                ),
-            ),
-            (std::io::ErrorKind::InvalidData, None) => (
-                format!("`{shown}` is not a script: it is not UTF-8 text"),
-                "a script is a text file saved as UTF-8; check the path, or save it as UTF-8"
-                    .to_string(),
-            ),
-            (std::io::ErrorKind::NotFound, _) => (
-                format!("cannot read `{shown}`: there is no such file"),
-                relative(),
-            ),
-            (std::io::ErrorKind::PermissionDenied, _) => (
-                format!("cannot read `{shown}`: permission denied"),
-                "check the file's permissions".to_string(),
-            ),
-            _ => (format!("cannot read `{shown}`: {e}"), relative()),
-        };
-        Diagnostic::error(Code::Import, path_span, message)
-            .label("imported here")
-            .help(help)
     }
 
     /// A `{ ... }` body: a new scope, and settings that end with it.
@@ -536,6 +475,66 @@ impl<'a> Elaborator<'a> {
         }
         true
     }
+}
+
+/// The error for an import that cannot be read: a folder, a file that is not text, one
+/// that does not exist.
+fn unreadable_import(
+    e: &std::io::Error,
+    written: &str,
+    resolved: &Path,
+    importer: &Path,
+    path_span: Span,
+    ctx: &Ctx,
+) -> Diagnostic {
+    let shown = resolved.display();
+    let not_text = e
+        .get_ref()
+        .and_then(|inner| inner.downcast_ref::<super::source::NotText>());
+    let relative = || {
+        let dir = importer
+            .parent()
+            .map_or_else(String::new, |p| p.display().to_string());
+        if ctx.env.file.0 as usize == 0 && importer == Path::new("<repl>") {
+            "paths typed at the prompt are relative to the directory the session was started \
+             in"
+            .to_string()
+        } else if dir.is_empty() {
+            "import paths are relative to the importing file".to_string()
+        } else {
+            format!("import paths are relative to the importing file, here `{dir}/`")
+        }
+    };
+    let (message, help) = match (e.kind(), not_text) {
+        (_, Some(why)) => (
+            format!("`{shown}` is not a script: {why}"),
+            why.help().to_string(),
+        ),
+        (std::io::ErrorKind::IsADirectory, _) => (
+            format!("`{shown}` is a folder, not a script"),
+            format!(
+                "import a script in it, e.g. `import \"{}/scene.arm\"`",
+                written.trim_end_matches('/')
+            ),
+        ),
+        (std::io::ErrorKind::InvalidData, None) => (
+            format!("`{shown}` is not a script: it is not UTF-8 text"),
+            "a script is a text file saved as UTF-8; check the path, or save it as UTF-8"
+                .to_string(),
+        ),
+        (std::io::ErrorKind::NotFound, _) => (
+            format!("cannot read `{shown}`: there is no such file"),
+            relative(),
+        ),
+        (std::io::ErrorKind::PermissionDenied, _) => (
+            format!("cannot read `{shown}`: permission denied"),
+            "check the file's permissions".to_string(),
+        ),
+        _ => (format!("cannot read `{shown}`: {e}"), relative()),
+    };
+    Diagnostic::error(Code::Import, path_span, message)
+        .label("imported here")
+        .help(help)
 }
 
 /// A path with `.` and `..` resolved lexically (no file-system access), so one file imported

@@ -137,7 +137,19 @@ pub(super) fn describe(file: FileId, text: &str, e: &Error<Rule>) -> Diagnostic 
         .help(help);
     }
 
-    let mut expected = expected_phrases(&positives);
+    expected_here(span, &positives, before, &found, &shown)
+}
+
+/// The general case: what the grammar expected at `span` and what it found there, with a
+/// "did you mean" or what to give a keyword left without its value.
+fn expected_here(
+    span: Span,
+    positives: &[Rule],
+    before: &str,
+    found: &str,
+    shown: &str,
+) -> Diagnostic {
+    let mut expected = expected_phrases(positives);
     // A line or `home` takes fewer options than a joint move.
     if before.starts_with("moveL") || before.starts_with("home") {
         for p in &mut expected {
@@ -160,8 +172,8 @@ pub(super) fn describe(file: FileId, text: &str, e: &Error<Rule>) -> Diagnostic 
     };
     let mut d = Diagnostic::error(Code::Syntax, span, message).label(format!("found {shown}"));
     let statement = before.split_whitespace().next().unwrap_or("");
-    let suggestion = starts_word(&found)
-        .then(|| keyword_help(&found, &positives, statement))
+    let suggestion = starts_word(found)
+        .then(|| keyword_help(found, positives, statement))
         .flatten();
     if let Some(help) = suggestion.or_else(|| value_help(before)) {
         d = d.help(help);
