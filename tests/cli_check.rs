@@ -65,9 +65,12 @@ fn json_is_one_object_with_the_contract_fields() {
     assert_eq!(d["line"], 1);
     assert_eq!(d["column"], 7);
     assert!(d["message"].as_str().unwrap().contains("within the limits"));
-    assert_eq!(
-        d["help"],
-        "joint 2 would need 105.6 deg; its limit is 90 deg"
+    // The help says what the joint would need, then names the nearest pose within the limits.
+    let help = d["help"].as_str().expect("a help");
+    assert!(
+        help.starts_with("joint 2 would need 105.6 deg; its limit is 90 deg; the nearest pose")
+            && help.contains("p(93, 94, 147, 0, 0, 0)"),
+        "{help}"
     );
     let out = arm(&["check", "scripts/lab5_stack.arm", "--format", "json"]);
     assert_eq!(code(&out), 0);
@@ -203,8 +206,10 @@ fn unreadable_files_are_errors_in_json_and_never_ok_in_text() {
     assert_eq!(io[0]["file"], "no/such.arm");
     let out = arm(&["check", "scripts/square.arm", "no/such.arm"]);
     let text = String::from_utf8_lossy(&out.stdout);
-    assert!(!text.contains(": ok"), "{text}");
-    assert!(text.contains("1 file could not be read"), "{text}");
+    // The file that was read is ok on its own line; the total never is.
+    let total = text.lines().last().unwrap_or("");
+    assert!(!total.contains(": ok"), "{text}");
+    assert!(total.contains("1 file could not be read"), "{text}");
     let out = arm(&["check", "tests"]);
     assert_eq!(code(&out), 2);
     assert!(out.stdout.is_empty(), "no summary for nothing read");
@@ -257,4 +262,98 @@ fn from_is_the_start_even_without_a_motion() {
     ]);
     assert_eq!(code(&out), 1);
     assert_eq!(json(&out)["diagnostics"][0]["code"], "arm::collision");
+}
+
+#[test]
+fn every_pass_of_a_loop_is_reported_with_its_value_up_to_three_then_counted() {
+    let dir = std::env::temp_dir().join(format!("armscript-passes-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let script = dir.join("passes.arm");
+    // k = 2 .. 7 are out of reach, each by more.
+    std::fs::write(
+        &script,
+        "for k in 0..8 {\n    moveJ p(250 + 150 * k, 0, 200, 180, 0, 0)\n}\nrepeat 2 { moveJ p(900, 0, 200, 180, 0, 0) }\n",
+    )
+    .unwrap();
+    let path = script.to_str().unwrap();
+    let v = crate::common::json(&crate::common::arm(&["check", "--format", "json", path]));
+    let found = v["diagnostics"].as_array().expect("diagnostics");
+    let in_loop: Vec<_> = found.iter().filter(|d| d["line"] == 2).collect();
+    let passes: Vec<_> = in_loop
+        .iter()
+        .map(|d| d["chain"][0]["pass"].as_str().unwrap_or("").to_string())
+        .collect();
+    assert_eq!(passes, ["k = 2", "k = 3", "k = 4"], "{v}");
+    for d in &in_loop {
+        assert_eq!(d["chain"][0]["kind"], "pass");
+        assert_eq!(d["chain"][0]["at"], format!("{path}:1:5"));
+        assert_eq!(d["calls"].as_array().map(Vec::len), Some(0));
+    }
+    // Different helps (each pass its own target), so none is lost: three, then 3 more.
+    assert_eq!(in_loop[2]["more"], 3, "{v}");
+    assert!(
+        in_loop[0]["help"]
+            .as_str()
+            .unwrap()
+            .contains("p(550, 0, 200")
+    );
+    // The same finding in each pass of a `repeat` is one finding, at its first pass.
+    let repeated: Vec<_> = found.iter().filter(|d| d["line"] == 4).collect();
+    assert_eq!(repeated.len(), 1, "{v}");
+    assert_eq!(repeated[0]["chain"][0]["pass"], "pass 1 of 2");
+    assert_eq!(repeated[0]["more"], 0);
+    // The text says the pass under the loop variable, and how many more.
+    let out = crate::common::arm(&["check", path]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("╰── k = 3"), "{text}");
+    assert!(text.contains("and 3 more like this here"), "{text}");
+}
+
+#[test]
+fn every_command_that_prints_json_takes_json_and_format_json() {
+    use crate::common::{arm, code, json};
+    let commands: [&[&str]; 5] = [
+        &["fk", "0", "0", "0", "0", "0", "0"],
+        &["ik", "250", "0", "200", "180", "0", "0"],
+        &["check", "scripts/square.arm"],
+        &["plan", "scripts/square.arm"],
+        &["reach", "--step", "25"],
+    ];
+    for args in commands {
+        let with = |flags: &[&str]| {
+            let all: Vec<&str> = args.iter().chain(flags).copied().collect();
+            arm(&all)
+        };
+        let (a, b) = (with(&["--json"]), with(&["--format", "json"]));
+        assert_eq!(code(&a), code(&b), "{args:?}");
+        assert_eq!(json(&a), json(&b), "{args:?}");
+        // Both at once, disagreeing, is a usage error.
+        assert_eq!(code(&with(&["--json", "--format", "text"])), 2, "{args:?}");
+    }
+    // An unreadable script: no duration (not -0.0), and the plan prints its JSON too.
+    let v = json(&arm(&["check", "--json", "no/such/file.arm"]));
+    assert!(v["duration_s"].is_null(), "{v}");
+    let out = arm(&["plan", "--format", "json", "no/such/file.arm"]);
+    assert_eq!(code(&out), 2);
+    let v = json(&out);
+    assert_eq!(v["ok"], false);
+    assert_eq!(v["diagnostics"][0]["code"], "arm::io", "{v}");
+    assert!(v["duration_s"].is_null());
+}
+
+#[test]
+fn several_files_have_a_line_each_then_the_total() {
+    let out = crate::common::arm(&["check", "scripts/square.arm", "scripts/palletize.arm"]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 3, "{text}");
+    assert!(
+        lines[0].starts_with("scripts/square.arm: ok, 9 motions"),
+        "{text}"
+    );
+    assert!(
+        lines[1].starts_with("scripts/palletize.arm: ok, 26 motions"),
+        "{text}"
+    );
+    assert!(lines[2].starts_with("2 files: ok, 35 motions"), "{text}");
 }

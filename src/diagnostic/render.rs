@@ -10,7 +10,7 @@ use miette::{
 use serde::Serialize;
 
 use super::shown::Shown;
-use super::{Diagnostic, Severity};
+use super::{Diagnostic, Severity, Site};
 use crate::lang::source::{SourceMap, Span};
 
 /// How to draw reports.
@@ -107,6 +107,22 @@ pub struct JsonDiagnostic {
     pub help: String,
     /// The procedure calls it was reached through, outermost first, as `file:line:column`.
     pub calls: Vec<String>,
+    /// The calls and loop passes it was reached through, outermost first.
+    pub chain: Vec<JsonSite>,
+    /// How many more findings like it at its place were left out.
+    pub more: usize,
+}
+
+/// One step of [`JsonDiagnostic::chain`].
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct JsonSite {
+    /// `call` or `pass`.
+    pub kind: &'static str,
+    /// `file:line:column` of the call, or of the loop's variable or count.
+    pub at: String,
+    /// For a pass: which (`k = 3`, `pass 2 of 5`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pass: Option<String>,
 }
 
 /// The JSON record of a diagnostic.
@@ -128,8 +144,26 @@ pub fn to_json(d: &Diagnostic, sources: &SourceMap) -> JsonDiagnostic {
         calls: d
             .call_sites
             .iter()
-            .map(|s| sources.location(*s).to_string())
+            .filter_map(Site::call)
+            .map(|s| sources.location(s).to_string())
             .collect(),
+        chain: d
+            .call_sites
+            .iter()
+            .map(|site| JsonSite {
+                kind: if site.call().is_some() {
+                    "call"
+                } else {
+                    "pass"
+                },
+                at: sources.location(site.span()).to_string(),
+                pass: match site {
+                    Site::Call(_) => None,
+                    Site::Pass { pass, .. } => Some(pass.clone()),
+                },
+            })
+            .collect(),
+        more: d.more,
     }
 }
 
@@ -194,7 +228,7 @@ impl Report {
         let file = d.primary.span.file;
         let spans: Vec<Span> = std::iter::once(d.primary.span)
             .chain(d.secondary.iter().map(|l| l.span))
-            .chain(d.call_sites.iter().copied())
+            .chain(d.call_sites.iter().map(Site::span))
             .collect();
         let text = shown(sources, file, &spans);
         let mut labels = vec![labeled(&text, d.primary.span, &d.primary.text, true)];
@@ -207,23 +241,35 @@ impl Report {
             }
         }
         let shown_text = text;
-        for (k, call) in d.call_sites.iter().rev().enumerate() {
-            let text = if k == 0 {
-                "called here"
-            } else {
-                "which is called here"
+        let mut calls = 0;
+        for site in d.call_sites.iter().rev() {
+            let text = match site {
+                Site::Call(_) => {
+                    calls += 1;
+                    if calls == 1 {
+                        "called here".to_string()
+                    } else {
+                        "which is called here".to_string()
+                    }
+                }
+                Site::Pass { pass, .. } => pass.clone(),
             };
-            if call.file == file {
-                labels.push(labeled(&shown_text, *call, text, false));
+            let span = site.span();
+            if span.file == file {
+                labels.push(labeled(&shown_text, span, &text, false));
             } else {
-                related.push(Note::new(*call, text, sources));
+                related.push(Note::new(span, &text, sources));
             }
         }
         Report {
             severity: d.severity,
             code: d.code.as_str(),
             message: bounded(&d.message).into_owned(),
-            help: d.help.as_deref().map(|h| bounded(h).into_owned()),
+            help: match (d.help.as_deref().map(bounded), d.more) {
+                (help, 0) => help.map(std::borrow::Cow::into_owned),
+                (Some(help), more) => Some(format!("{help}\nand {more} more like this here")),
+                (None, more) => Some(format!("and {more} more like this here")),
+            },
             source: NamedSource::new(sources.file(file).name(), ShownSource(shown_text)),
             labels,
             related,

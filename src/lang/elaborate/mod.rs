@@ -28,7 +28,7 @@ use super::ast::{Body, Ident};
 use super::mission::{Limits, Mission};
 use super::source::{FileId, SourceMap, Span};
 use super::syntax;
-use crate::diagnostic::{Code, Diagnostic, Diagnostics};
+use crate::diagnostic::{Code, Diagnostic, Diagnostics, Site};
 use crate::robot::Robot;
 
 /// The names of the built-in functions (`p`, `j`, `top`, ...).
@@ -37,7 +37,11 @@ pub fn builtin_names() -> impl Iterator<Item = &'static str> {
 }
 
 /// Largest mission elaboration will expand (instructions), against runaway loops.
-pub const MAX_INSTRUCTIONS: usize = 1_000_000;
+pub const MAX_INSTRUCTIONS: usize = 500_000;
+
+/// How deeply imports may nest: a file imported by a file imported by ... this many deep (each
+/// level is a recursion of the elaborator).
+pub const MAX_IMPORT_DEPTH: usize = 64;
 
 /// Most statements elaboration will run (loops that emit nothing count too).
 pub const MAX_WORK: usize = 5_000_000;
@@ -197,8 +201,8 @@ enum Mode {
 struct Ctx {
     env: Env,
     settings: Settings,
-    /// Call sites, outermost first.
-    calls: Vec<Span>,
+    /// Call sites and loop passes, outermost first.
+    calls: Vec<Site>,
     /// Procedures being expanded, outermost first.
     active: Vec<ProcId>,
     mode: Mode,
@@ -340,6 +344,17 @@ impl<'a> Elaborator<'a> {
                 return;
             }
             Some(file) => file,
+            None if self.loading.len() > MAX_IMPORT_DEPTH => {
+                let d = Diagnostic::error(
+                    Code::TooLarge,
+                    path_span,
+                    format!("imports nest more than {MAX_IMPORT_DEPTH} files deep here"),
+                )
+                .label("one import too deep")
+                .help("import the files from one place instead of each from the one before");
+                self.report(d);
+                return;
+            }
             None => match self.loader.load(&resolved) {
                 Ok(text) => {
                     let file = self.add_file(resolved.clone(), &text);
@@ -350,7 +365,7 @@ impl<'a> Elaborator<'a> {
                     file
                 }
                 Err(e) => {
-                    let d = unreadable_import(&e, path, &resolved, &importer, path_span, ctx);
+                    let d = Self::unreadable_import(&e, path, &resolved, &importer, path_span, ctx);
                     self.report(d);
                     return;
                 }
@@ -402,6 +417,66 @@ impl<'a> Elaborator<'a> {
             }
             self.modules[target].insert(name, entry);
         }
+    }
+
+    /// The error for an import that cannot be read: a folder, a file that is not text, one
+    /// that does not exist.
+    fn unreadable_import(
+        e: &std::io::Error,
+        written: &str,
+        resolved: &Path,
+        importer: &Path,
+        path_span: Span,
+        ctx: &Ctx,
+    ) -> Diagnostic {
+        let shown = resolved.display();
+        let not_text = e
+            .get_ref()
+            .and_then(|inner| inner.downcast_ref::<super::source::NotText>());
+        let relative = || {
+            let dir = importer
+                .parent()
+                .map_or_else(String::new, |p| p.display().to_string());
+            if ctx.env.file.0 as usize == 0 && importer == Path::new("<repl>") {
+                "paths typed at the prompt are relative to the directory the session was started \
+                 in"
+                .to_string()
+            } else if dir.is_empty() {
+                "import paths are relative to the importing file".to_string()
+            } else {
+                format!("import paths are relative to the importing file, here `{dir}/`")
+            }
+        };
+        let (message, help) = match (e.kind(), not_text) {
+            (_, Some(why)) => (
+                format!("`{shown}` is not a script: {why}"),
+                why.help().to_string(),
+            ),
+            (std::io::ErrorKind::IsADirectory, _) => (
+                format!("`{shown}` is a folder, not a script"),
+                format!(
+                    "import a script in it, e.g. `import \"{}/scene.arm\"`",
+                    written.trim_end_matches('/')
+                ),
+            ),
+            (std::io::ErrorKind::InvalidData, None) => (
+                format!("`{shown}` is not a script: it is not UTF-8 text"),
+                "a script is a text file saved as UTF-8; check the path, or save it as UTF-8"
+                    .to_string(),
+            ),
+            (std::io::ErrorKind::NotFound, _) => (
+                format!("cannot read `{shown}`: there is no such file"),
+                relative(),
+            ),
+            (std::io::ErrorKind::PermissionDenied, _) => (
+                format!("cannot read `{shown}`: permission denied"),
+                "check the file's permissions".to_string(),
+            ),
+            _ => (format!("cannot read `{shown}`: {e}"), relative()),
+        };
+        Diagnostic::error(Code::Import, path_span, message)
+            .label("imported here")
+            .help(help)
     }
 
     /// A `{ ... }` body: a new scope, and settings that end with it.
@@ -475,66 +550,6 @@ impl<'a> Elaborator<'a> {
         }
         true
     }
-}
-
-/// The error for an import that cannot be read: a folder, a file that is not text, one
-/// that does not exist.
-fn unreadable_import(
-    e: &std::io::Error,
-    written: &str,
-    resolved: &Path,
-    importer: &Path,
-    path_span: Span,
-    ctx: &Ctx,
-) -> Diagnostic {
-    let shown = resolved.display();
-    let not_text = e
-        .get_ref()
-        .and_then(|inner| inner.downcast_ref::<super::source::NotText>());
-    let relative = || {
-        let dir = importer
-            .parent()
-            .map_or_else(String::new, |p| p.display().to_string());
-        if ctx.env.file.0 as usize == 0 && importer == Path::new("<repl>") {
-            "paths typed at the prompt are relative to the directory the session was started \
-             in"
-            .to_string()
-        } else if dir.is_empty() {
-            "import paths are relative to the importing file".to_string()
-        } else {
-            format!("import paths are relative to the importing file, here `{dir}/`")
-        }
-    };
-    let (message, help) = match (e.kind(), not_text) {
-        (_, Some(why)) => (
-            format!("`{shown}` is not a script: {why}"),
-            why.help().to_string(),
-        ),
-        (std::io::ErrorKind::IsADirectory, _) => (
-            format!("`{shown}` is a folder, not a script"),
-            format!(
-                "import a script in it, e.g. `import \"{}/scene.arm\"`",
-                written.trim_end_matches('/')
-            ),
-        ),
-        (std::io::ErrorKind::InvalidData, None) => (
-            format!("`{shown}` is not a script: it is not UTF-8 text"),
-            "a script is a text file saved as UTF-8; check the path, or save it as UTF-8"
-                .to_string(),
-        ),
-        (std::io::ErrorKind::NotFound, _) => (
-            format!("cannot read `{shown}`: there is no such file"),
-            relative(),
-        ),
-        (std::io::ErrorKind::PermissionDenied, _) => (
-            format!("cannot read `{shown}`: permission denied"),
-            "check the file's permissions".to_string(),
-        ),
-        _ => (format!("cannot read `{shown}`: {e}"), relative()),
-    };
-    Diagnostic::error(Code::Import, path_span, message)
-        .label("imported here")
-        .help(help)
 }
 
 /// A path with `.` and `..` resolved lexically (no file-system access), so one file imported
