@@ -18,6 +18,7 @@ pub mod plan;
 pub mod repl;
 pub mod robot;
 pub mod sim;
+pub mod source;
 pub mod state;
 pub mod verify;
 pub mod world;

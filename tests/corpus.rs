@@ -20,7 +20,7 @@ struct Fs;
 
 impl Loader for Fs {
     fn load(&self, path: &Path) -> std::io::Result<String> {
-        std::fs::read(path).and_then(armscript::lang::source::decode_io)
+        std::fs::read(path).and_then(armscript::source::decode_io)
     }
 }
 
@@ -51,9 +51,7 @@ fn checked(path: &Path) -> (Loaded, Vec<armscript::diagnostic::Diagnostic>) {
 fn markers(loaded: &Loaded) -> BTreeSet<(String, usize, String)> {
     let mut out = BTreeSet::new();
     for i in 0..loaded.sources.len() {
-        let file = loaded
-            .sources
-            .file(armscript::lang::source::FileId(i as u32));
+        let file = loaded.sources.file(armscript::source::FileId(i as u32));
         for (n, line) in file.text.lines().enumerate() {
             if let Some((_, codes)) = line.split_once("# <- ") {
                 for code in codes.split_whitespace() {

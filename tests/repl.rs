@@ -722,7 +722,7 @@ fn a_simulator_s_own_blocks_are_not_taken_into_a_session_that_declares_none() {
     let loaded = armscript::lang::load(Path::new("tests/fixtures/run_short.arm"), &Fs, &robot)
         .expect("the fixture");
     let b1 = &loaded.mission.scene.blocks[0];
-    let top = armscript::lang::mission::top_of(&b1.pose, b1.size.z);
+    let top = armscript::geometry::top_of(&b1.pose, b1.size.z);
     let over = nalgebra::Translation3::new(0.0, 0.0, 30.0) * top;
     let p = |pose: &nalgebra::Isometry3<f64>| armscript::repl::save::pose_text(pose);
     let input = format!(

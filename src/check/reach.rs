@@ -7,12 +7,13 @@ use std::collections::HashMap;
 
 use nalgebra::Vector3;
 
+use crate::diagnostic::short;
 use crate::diagnostic::{Code, Diagnostic, MAX_PER_PLACE};
 use crate::geometry::{Pose, rad_to_deg};
 use crate::lang::mission::Waypoint;
-use crate::lang::source::Span;
-use crate::lang::value::{Value, short};
+use crate::lang::value::Value;
 use crate::robot::{IkSolutions, Joints, Nearest, Robot, Wanted, mm_text};
+use crate::source::Span;
 
 /// At most this many nearest-pose searches in one check (each takes a few milliseconds): a
 /// script with more unreachable targets than this gets the plain help for the rest.

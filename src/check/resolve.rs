@@ -4,12 +4,12 @@
 
 use super::reach::Advisor;
 use super::{ResolvedMove, Step};
+use crate::diagnostic::short;
 use crate::diagnostic::{Code, Diagnostic, Diagnostics};
 use crate::geometry::{Pose, rad_to_deg};
 use crate::lang::mission::{
     Instruction, InstructionKind, Mission, Move, MoveKind, Target, Waypoint,
 };
-use crate::lang::value::short;
 use crate::robot::{Branch, IkError, Joints, ReachFailure, Robot, Singularities, mm_text};
 use crate::state::ArmState;
 use crate::world::{Capture, World};

@@ -7,12 +7,12 @@
 //! holds it up, is a warning, since it is almost always a top face given where the bottom
 //! face belongs. Contact up to [`SET_DOWN_TOLERANCE`] is resting, as when a block is set down.
 
+use crate::diagnostic::short;
 use crate::diagnostic::{Code, Diagnostic, Diagnostics};
 use crate::geometry::Solid;
 use crate::lang::mission::Scene;
-use crate::lang::source::Span;
-use crate::lang::value::short;
 use crate::robot::Robot;
+use crate::source::Span;
 use crate::world::{SET_DOWN_TOLERANCE, World};
 use nalgebra::Vector3;
 

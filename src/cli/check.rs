@@ -12,10 +12,10 @@ use super::output::{OutputFormat, plural, print, print_json, stdout_style};
 use crate::diagnostic::Diagnostic;
 use crate::diagnostic::render::{render, to_json};
 use crate::lang::mission::Mission;
-use crate::lang::source::SourceMap;
 use crate::pipeline;
 use crate::plan::trajectory::Trajectory;
 use crate::robot::{Joints, Robot};
+use crate::source::SourceMap;
 use crate::state::ArmState;
 use crate::verify::{Clearance, Report};
 
@@ -115,7 +115,7 @@ impl FileResult {
     }
 
     /// The 1-based source line of a statement.
-    pub(crate) fn line_of(&self, span: crate::lang::source::Span) -> usize {
+    pub(crate) fn line_of(&self, span: crate::source::Span) -> usize {
         self.sources.location(span).line
     }
 
@@ -307,8 +307,8 @@ fn start_state(text: &str, robot: &Robot) -> Result<Joints, Failure> {
                 return Err(fail(format!(
                     "joint {} = {} deg is beyond its limit of {} deg",
                     i + 1,
-                    crate::lang::value::short(value.to_degrees()),
-                    crate::lang::value::short(limit.to_degrees())
+                    crate::diagnostic::short(value.to_degrees()),
+                    crate::diagnostic::short(limit.to_degrees())
                 )));
             }
             Ok(q)

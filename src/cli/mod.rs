@@ -73,7 +73,7 @@ pub(crate) struct FsLoader;
 impl crate::lang::Loader for FsLoader {
     fn load(&self, path: &std::path::Path) -> std::io::Result<String> {
         // Bytes that are not text say what they are (binary, UTF-16, another encoding).
-        std::fs::read(path).and_then(crate::lang::source::decode_io)
+        std::fs::read(path).and_then(crate::source::decode_io)
     }
 
     fn identity(&self, path: &std::path::Path) -> std::path::PathBuf {
@@ -128,7 +128,7 @@ pub(crate) fn io_reason(e: &std::io::Error) -> String {
         std::io::ErrorKind::IsADirectory => "it is a directory".to_string(),
         std::io::ErrorKind::InvalidData => e
             .get_ref()
-            .and_then(|inner| inner.downcast_ref::<crate::lang::source::NotText>())
+            .and_then(|inner| inner.downcast_ref::<crate::source::NotText>())
             .map_or_else(|| "it is not UTF-8 text".to_string(), ToString::to_string),
         _ => e.to_string(),
     }

@@ -18,7 +18,7 @@ use super::output::stdout_style;
 use crate::clock::Clock;
 use crate::diagnostic::render::render;
 use crate::lang::Session;
-use crate::repl::arm::{Arm, Place};
+use crate::repl::arm::{Arm, Endpoint};
 use crate::repl::command::complete;
 use crate::repl::editor::ArmHelper;
 use crate::repl::{Done, Options, Repl};
@@ -71,7 +71,7 @@ pub(crate) fn run(args: &ReplArgs) -> Result<(), Failure> {
         }
         let shown = file.display().to_string();
         let at = session.argument(&format!("load {shown}"));
-        let path = crate::lang::source::Span::new(at.file, 5, 5 + shown.len());
+        let path = crate::source::Span::new(at.file, 5, 5 + shown.len());
         let mut found = session.load(&shown, path);
         found.extend(crate::check::check_scene(session.scene(), &robot));
         let sorted = found.sorted();
@@ -98,11 +98,11 @@ pub(crate) fn run(args: &ReplArgs) -> Result<(), Failure> {
         let _ = ctrlc::set_handler(move || interrupt.store(true, Ordering::SeqCst));
     }
     let place = match &args.port {
-        Some(path) => Place::Port {
+        Some(path) => Endpoint::Port {
             path: path.clone(),
             baud: args.baud,
         },
-        None => Place::Builtin,
+        None => Endpoint::Builtin,
     };
     let arm = match Arm::open(place, &robot, session.scene(), &clock, &interrupt) {
         Ok(arm) => arm,

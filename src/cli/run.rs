@@ -228,7 +228,7 @@ struct Report<'a> {
 }
 
 /// Where a setpoint is in the script.
-struct Place {
+struct StatementAt {
     /// `file:line`.
     at: String,
     /// The source line.
@@ -423,7 +423,7 @@ impl Report<'_> {
     }
 
     /// The statement setpoint `index` of `plan` comes from.
-    fn place(&self, plan: &Setpoints, index: u32) -> Option<Place> {
+    fn place(&self, plan: &Setpoints, index: u32) -> Option<StatementAt> {
         let last = plan.instructions.len().checked_sub(1)?;
         let instruction = (*plan.instructions.get((index as usize).min(last))?)?;
         let instruction = self.loaded.mission.instructions.get(instruction)?;
@@ -435,7 +435,7 @@ impl Report<'_> {
             let l = sources.location(c);
             (format!("{}:{}", l.file, l.line), l.line)
         });
-        Some(Place {
+        Some(StatementAt {
             at: format!("{}:{}", at.file, at.line),
             line: at.line,
             statement,

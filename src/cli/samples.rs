@@ -7,8 +7,8 @@ use std::path::Path;
 
 use super::check::FileResult;
 use super::output::tidy;
+use crate::diagnostic::short;
 use crate::geometry::{euler_xyz, rad_to_deg};
-use crate::lang::value::short;
 use crate::plan::trajectory::Trajectory;
 use crate::robot::{DOF, Robot};
 

@@ -318,7 +318,7 @@ enum Other {
 mod tests {
     use super::*;
     use crate::lang::mission::{Obstacle, Scene};
-    use crate::lang::source::{FileId, Span};
+    use crate::source::{FileId, Span};
     use nalgebra::Vector3;
     use std::f64::consts::PI;
 

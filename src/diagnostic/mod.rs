@@ -3,12 +3,15 @@
 //! Stages build [`Diagnostic`] values (pure data); [`render`] turns them into miette's graphical
 //! report or into the JSON the CLI prints.
 
+mod number;
 pub mod render;
 mod shown;
 
+pub use number::short;
+
 use std::fmt;
 
-use crate::lang::source::Span;
+use crate::source::Span;
 
 /// How bad a finding is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -259,7 +262,7 @@ impl Diagnostic {
 pub const MAX_PER_PLACE: usize = 3;
 
 /// Where a finding is: its code and primary span.
-type Place = (Code, u32, u32, u32);
+type PlaceKey = (Code, u32, u32, u32);
 
 /// What tells two findings at one place apart: what they say (message and help) and the calls
 /// they were reached through (each call's file and start).
@@ -269,9 +272,9 @@ type Said = (String, Option<String>, Vec<(u32, u32)>);
 #[derive(Clone, Debug, Default)]
 pub struct Diagnostics {
     items: Vec<Diagnostic>,
-    seen: std::collections::HashSet<(Place, Said)>,
+    seen: std::collections::HashSet<(PlaceKey, Said)>,
     /// Findings at each place so far, and the index of the last one kept.
-    per_place: std::collections::HashMap<Place, (usize, usize)>,
+    per_place: std::collections::HashMap<PlaceKey, (usize, usize)>,
 }
 
 impl Diagnostics {

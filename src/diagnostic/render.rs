@@ -11,7 +11,7 @@ use serde::Serialize;
 
 use super::shown::Shown;
 use super::{Diagnostic, Severity, Site};
-use crate::lang::source::{SourceMap, Span};
+use crate::source::{SourceMap, Span};
 
 /// How to draw reports.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -202,7 +202,7 @@ impl SourceCode for ShownSource {
 }
 
 /// The text of `file` as a report pointing at `spans` shows it.
-fn shown(sources: &SourceMap, file: crate::lang::source::FileId, spans: &[Span]) -> Shown {
+fn shown(sources: &SourceMap, file: crate::source::FileId, spans: &[Span]) -> Shown {
     let points: Vec<usize> = spans
         .iter()
         .filter(|s| s.file == file)

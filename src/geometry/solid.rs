@@ -1,7 +1,7 @@
 //! The bridge to parry3d: our nalgebra poses as parry's, signed distances between its shapes,
 //! and the boxes of a scene (blocks, obstacles) as solids.
 
-use nalgebra::{Isometry3, Vector3};
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use parry3d_f64::math::{Pose as PPose, Rotation, Vector};
 use parry3d_f64::query;
 use parry3d_f64::shape::{Capsule, Cuboid, Shape};
@@ -146,6 +146,16 @@ impl Solid {
     pub fn top(&self) -> f64 {
         self.centre.translation.vector.z + self.half.z
     }
+}
+
+/// The suction pose on top of a block whose bottom-face centre is at `bottom` (a rotation
+/// about z by the yaw): `Rx(180 deg) * Rz(yaw)`, as `p(x, y, z + height, 180, 0, yaw)` writes it.
+pub fn top_of(bottom: &Isometry3<f64>, height: f64) -> Isometry3<f64> {
+    let flip = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI);
+    Isometry3::from_parts(
+        Translation3::from(bottom.translation.vector + Vector3::new(0.0, 0.0, height)),
+        flip * bottom.rotation,
+    )
 }
 
 #[cfg(test)]

@@ -3,8 +3,8 @@
 //! Built from pest's parse by `syntax::lower`; nothing outside `syntax` sees pest types. Spans
 //! compare equal whatever their position, so trees compare by meaning.
 
-use super::source::Span;
 use super::units::Unit;
+use crate::source::Span;
 
 /// A name as written, with where.
 #[derive(Clone, Debug, PartialEq)]
@@ -86,7 +86,7 @@ pub enum StmtKind {
         body: Body,
     },
     /// `moveJ`, `moveL` or `home` with options.
-    Motion(Motion),
+    Motion(MotionStmt),
     /// `suction on` / `suction off`.
     Suction {
         /// On or off.
@@ -171,7 +171,7 @@ pub enum MoveKind {
 
 /// A motion statement.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Motion {
+pub struct MotionStmt {
     /// Which motion.
     pub kind: MoveKind,
     /// The keyword's span.

@@ -3,10 +3,10 @@
 
 use nalgebra::{Isometry3, Vector3};
 
-use super::source::Span;
 use crate::diagnostic::Site;
-use crate::geometry::Pose;
+use crate::geometry::{Pose, top_of};
 use crate::robot::{Branch, Joints};
+use crate::source::Span;
 
 /// A whole task: the instructions in execution order and the scene they act in.
 #[derive(Clone, Debug, Default)]
@@ -187,16 +187,6 @@ impl Block {
     pub fn top(&self) -> Pose {
         top_of(&self.pose, self.size.z)
     }
-}
-
-/// The suction pose on top of a block whose bottom-face centre is at `bottom` (a rotation
-/// about z by the yaw): `Rx(180 deg) * Rz(yaw)`, as `p(x, y, z + height, 180, 0, yaw)` writes it.
-pub fn top_of(bottom: &Pose, height: f64) -> Pose {
-    let flip = nalgebra::UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI);
-    Pose::from_parts(
-        nalgebra::Translation3::from(bottom.translation.vector + Vector3::new(0.0, 0.0, height)),
-        flip * bottom.rotation,
-    )
 }
 
 /// Where an expectation wants a block.

@@ -1,12 +1,11 @@
 //! The task language: source text to a checked, flat mission.
 //!
-//! `source` (files, spans) -> `syntax` (pest, the only module that sees it) -> `ast` ->
+//! [`crate::source`] (files, spans) -> `syntax` (pest, the only module that sees it) -> `ast` ->
 //! `elaborate` (imports, scopes, procedures, loops, units) -> `mission`.
 
 pub mod ast;
 pub mod elaborate;
 pub mod mission;
-pub mod source;
 pub(crate) mod suggest;
 pub mod syntax;
 pub mod units;

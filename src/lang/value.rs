@@ -3,6 +3,7 @@
 use std::fmt;
 
 use super::units::Dim;
+use crate::diagnostic::short;
 use crate::geometry::{Pose, euler_xyz, rad_to_deg};
 use crate::robot::Joints;
 
@@ -99,19 +100,4 @@ impl fmt::Display for Value {
 /// pose a script wrote) taken as 0, so that `p(250, 0, 200, ...)` does not read `9.2e-14`.
 fn denoise(v: f64) -> f64 {
     if v.abs() < 1e-9 { 0.0 } else { v }
-}
-
-/// A number with at most 3 decimals, no trailing zeros; very large or small magnitudes in
-/// exponent form (`1e300`).
-pub fn short(v: f64) -> String {
-    if v != 0.0 && !(1e-3..1e9).contains(&v.abs()) {
-        return format!("{v:e}");
-    }
-    let text = format!("{v:.3}");
-    let text = text.trim_end_matches('0').trim_end_matches('.');
-    if text == "-0" {
-        "0".to_string()
-    } else {
-        text.to_string()
-    }
 }

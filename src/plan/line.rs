@@ -17,7 +17,7 @@
 
 use nalgebra::{Translation3, UnitQuaternion, Vector3, Vector6};
 
-use super::scurve::{Limits, SCurve};
+use super::scurve::{ProfileLimits, SCurve};
 use super::spline::JointState;
 use crate::geometry::{Pose, wrap_to_pi};
 use crate::robot::{Branch, DOF, IkError, Joints, Robot};
@@ -49,7 +49,7 @@ const MIN_LINE_LENGTH: f64 = 0.5;
 
 /// A place along a line: how far from its start, in distance and in turn.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Place {
+pub struct Along {
     /// Distance travelled by the tool point, mm.
     pub mm: f64,
     /// Angle the tool has turned, rad.
@@ -64,21 +64,21 @@ pub enum LineError {
     /// The pose this far along the line has no solution on the line's branch.
     Unreachable {
         /// Where.
-        at: Place,
+        at: Along,
         /// Why.
         error: IkError,
     },
     /// The line passes (too near) a singularity here.
     Singular {
         /// Where.
-        at: Place,
+        at: Along,
         /// Which one: `shoulder`, `elbow` or `wrist`.
         which: &'static str,
     },
     /// A joint would jump here (the branch's solution is not continuous along the line).
     Jump {
         /// Where.
-        at: Place,
+        at: Along,
         /// 1-based joint.
         joint: usize,
         /// The singularity nearest the place: `shoulder`, `elbow` or `wrist`.
@@ -141,7 +141,7 @@ impl LinePath {
         let mut previous = *from;
         for k in 0..=steps {
             let u = k as f64 / steps as f64;
-            let at = Place {
+            let at = Along {
                 mm: u * length,
                 rad: u * angle,
                 moves: length > MIN_LINE_LENGTH,
@@ -310,7 +310,7 @@ pub struct LineLimits {
     /// Tool acceleration along the line, mm/s^2.
     pub accel: f64,
     /// Per joint: speed and acceleration limits (jerk unused).
-    pub joints: [Limits; DOF],
+    pub joints: [ProfileLimits; DOF],
     /// Path jerk per unit of path acceleration (1/s): the ramp the joints' jerk setting implies.
     pub jerk_per_accel: f64,
 }
@@ -557,9 +557,9 @@ fn schedule(
     exit: f64,
 ) -> Vec<Zone> {
     let steps = bounds.last().map_or(1, |b| b.1) as f64;
-    let limits: Vec<Limits> = caps
+    let limits: Vec<ProfileLimits> = caps
         .iter()
-        .map(|c| Limits {
+        .map(|c| ProfileLimits {
             v: c.speed,
             a: c.accel.max(1e-12),
             j: (c.accel * jerk_per_accel).max(1e-12),

@@ -25,16 +25,16 @@ use std::sync::Arc;
 
 use nalgebra::Isometry3;
 
-use line::{LineError, LineLimits, LinePath, LineProfile, Place};
-use scurve::{Limits, SCurve};
+use line::{Along, LineError, LineLimits, LinePath, LineProfile};
+use scurve::{ProfileLimits, SCurve};
 use spline::{Boundary, Spline};
 use trajectory::{Event, EventKind, Motion, Segment, SegmentKind, Trajectory};
 
 use crate::check::{ResolvedMove, Step};
+use crate::diagnostic::short;
 use crate::diagnostic::{Code, Diagnostic, Diagnostics};
 use crate::geometry::{Pose, rad_to_deg};
 use crate::lang::mission::{Instruction, InstructionKind, Mission, Move, MoveKind, Target};
-use crate::lang::value::short;
 use crate::robot::{DOF, IkError, Joints, Robot};
 use crate::state::ArmState;
 
@@ -141,12 +141,12 @@ const DURATION_TOLERANCE: f64 = 1e-9;
 
 /// The joint limits a motion runs under: the arm's limits scaled by the `speed` and `accel`
 /// ratios, capped by absolute caps, with the jerk setting, less the [`ROUNDING_MARGIN`].
-pub fn joint_limits(robot: &Robot, mv: &Move) -> [Limits; DOF] {
+pub fn joint_limits(robot: &Robot, mv: &Move) -> [ProfileLimits; DOF] {
     let l = &mv.limits;
     let keep = 1.0 - ROUNDING_MARGIN;
     std::array::from_fn(|i| {
         let arm = &robot.limits()[i];
-        Limits {
+        ProfileLimits {
             v: keep
                 * (arm.max_velocity * l.joint_speed)
                     .min(l.joint_speed_cap.unwrap_or(f64::INFINITY)),
@@ -737,13 +737,13 @@ impl Planner<'_> {
             .iter()
             .map(|&m| joint_limits(self.robot, motions[m].mv))
             .fold(
-                [Limits {
+                [ProfileLimits {
                     v: f64::INFINITY,
                     a: f64::INFINITY,
                     j: f64::INFINITY,
                 }; DOF],
                 |acc, l| {
-                    std::array::from_fn(|i| Limits {
+                    std::array::from_fn(|i| ProfileLimits {
                         v: acc[i].v.min(l[i].v),
                         a: acc[i].a.min(l[i].a),
                         j: acc[i].j.min(l[i].j),
@@ -770,7 +770,7 @@ impl Planner<'_> {
             .collect();
         let start = before.unwrap_or_else(Boundary::rest);
         let end = after.unwrap_or_else(Boundary::rest);
-        let fixed: Vec<Option<(f64, crate::lang::source::Span)>> =
+        let fixed: Vec<Option<(f64, crate::source::Span)>> =
             owner.iter().map(|&m| motions[m].mv.duration).collect();
         let durations_for = |scale: f64, fixed_scale: f64| -> Vec<f64> {
             guesses
@@ -874,10 +874,10 @@ impl Planner<'_> {
     }
 
     /// A rest-to-rest joint move: one normalized S-curve for all joints.
-    fn synchronized(&mut self, m: &ChainMotion<'_>, limits: &[Limits; DOF]) -> bool {
+    fn synchronized(&mut self, m: &ChainMotion<'_>, limits: &[ProfileLimits; DOF]) -> bool {
         let from = m.resolved.start;
         let delta = m.resolved.end - from;
-        let mut normalized = Limits {
+        let mut normalized = ProfileLimits {
             v: f64::INFINITY,
             a: f64::INFINITY,
             j: f64::INFINITY,
@@ -1091,7 +1091,7 @@ fn overshoot(spline: &Spline, robot: &Robot) -> Option<(usize, f64, f64)> {
     worst.map(|(_, joint, value, t)| (joint, value, t))
 }
 
-fn too_short(span: crate::lang::source::Span, asked: f64, shortest: f64) -> Diagnostic {
+fn too_short(span: crate::source::Span, asked: f64, shortest: f64) -> Diagnostic {
     if !shortest.is_finite() {
         return Diagnostic::error(
             Code::Range,
@@ -1118,21 +1118,16 @@ fn too_short(span: crate::lang::source::Span, asked: f64, shortest: f64) -> Diag
 /// happens as a line runs into a singularity (it comes too near, a joint jumps across it, the
 /// wrist centre passes inside the shoulder's reach round the base axis) is an
 /// `arm::singularity`.
-fn line_error(
-    e: &LineError,
-    span: crate::lang::source::Span,
-    branch: &str,
-    length: f64,
-) -> Diagnostic {
+fn line_error(e: &LineError, span: crate::source::Span, branch: &str, length: f64) -> Diagnostic {
     // `12 mm from its start`, or for a line that only turns the tool, `30 deg into its turn`.
-    let from_start = |at: &Place| {
+    let from_start = |at: &Along| {
         if at.moves {
             format!("{:.0} mm from its start", at.mm)
         } else {
             format!("{:.0} deg into its turn", rad_to_deg(at.rad))
         }
     };
-    let place = |at: &Place| {
+    let place = |at: &Along| {
         if at.moves {
             format!("{:.0} mm along this line", at.mm)
         } else {
@@ -1140,7 +1135,7 @@ fn line_error(
         }
     };
     // A place within a grid step or two of the end (1 mm, or 1% of a long line).
-    let at_end = |at: &Place| at.moves && length - at.mm <= (0.01 * length).max(1.5);
+    let at_end = |at: &Along| at.moves && length - at.mm <= (0.01 * length).max(1.5);
     match e {
         LineError::Unreachable {
             at,
@@ -1224,7 +1219,7 @@ fn line_error(
 /// A line whose wrist centre would pass inside what the shoulder reaches round the base axis:
 /// it runs into the shoulder singularity on the way.
 fn into_the_shoulder(
-    span: crate::lang::source::Span,
+    span: crate::source::Span,
     from_start: &str,
     place: &str,
     by_mm: f64,

@@ -13,7 +13,7 @@
 
 /// Speed, acceleration and jerk limits of a profile (all positive).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Limits {
+pub struct ProfileLimits {
     /// Largest speed.
     pub v: f64,
     /// Largest acceleration (absolute).
@@ -59,7 +59,7 @@ pub struct SCurve {
 const BISECTION_STEPS: usize = 80;
 
 /// Time and the jerk and constant-acceleration phase durations of a speed change of `dv`.
-fn change(dv: f64, limits: &Limits) -> (f64, f64, f64) {
+fn change(dv: f64, limits: &ProfileLimits) -> (f64, f64, f64) {
     if dv <= 0.0 {
         return (0.0, 0.0, 0.0);
     }
@@ -75,7 +75,7 @@ fn change(dv: f64, limits: &Limits) -> (f64, f64, f64) {
 }
 
 /// Distance covered while changing speed between `from` and `to` (either direction).
-fn change_distance(from: f64, to: f64, limits: &Limits) -> f64 {
+fn change_distance(from: f64, to: f64, limits: &ProfileLimits) -> f64 {
     0.5 * (from + to) * change((to - from).abs(), limits).0
 }
 
@@ -83,7 +83,7 @@ impl SCurve {
     /// The time-optimal profile over `distance` from speed `v0` to `v1`, or `None` when the
     /// speeds cannot be changed within the distance (the caller must lower one of them; see
     /// [`SCurve::max_speed_change`]). Speeds above the limit are clamped to it.
-    pub fn plan(distance: f64, v0: f64, v1: f64, limits: &Limits) -> Option<SCurve> {
+    pub fn plan(distance: f64, v0: f64, v1: f64, limits: &ProfileLimits) -> Option<SCurve> {
         let distance = distance.max(0.0);
         let v0 = v0.clamp(0.0, limits.v);
         let v1 = v1.clamp(0.0, limits.v);
@@ -157,7 +157,7 @@ impl SCurve {
     }
 
     /// The time-optimal rest-to-rest profile over `distance` (always feasible).
-    pub fn rest_to_rest(distance: f64, limits: &Limits) -> SCurve {
+    pub fn rest_to_rest(distance: f64, limits: &ProfileLimits) -> SCurve {
         match SCurve::plan(distance, 0.0, 0.0, limits) {
             Some(p) => p,
             // From rest to rest the lowest peak speed is 0, which covers no distance, so the
@@ -186,7 +186,7 @@ impl SCurve {
 
     /// The highest speed `v` such that a profile over `distance` can change between `v` and
     /// `other` (decelerating to it, or accelerating from it), capped at the limit.
-    pub fn max_speed_change(distance: f64, other: f64, limits: &Limits) -> f64 {
+    pub fn max_speed_change(distance: f64, other: f64, limits: &ProfileLimits) -> f64 {
         let other = other.clamp(0.0, limits.v);
         if change_distance(other, limits.v, limits) <= distance {
             return limits.v;
@@ -270,13 +270,13 @@ fn advance(from: &State, dt: f64) -> State {
 mod tests {
     use super::*;
 
-    const L: Limits = Limits {
+    const L: ProfileLimits = ProfileLimits {
         v: 2.0,
         a: 4.0,
         j: 30.0,
     };
 
-    fn check_profile(p: &SCurve, limits: &Limits) {
+    fn check_profile(p: &SCurve, limits: &ProfileLimits) {
         let n = 4000;
         for k in 0..=n {
             let st = p.sample(p.duration() * f64::from(k) / f64::from(n));
@@ -324,7 +324,7 @@ mod tests {
 
     #[test]
     fn limits_too_small_to_compute_give_no_profile() {
-        let tiny = Limits {
+        let tiny = ProfileLimits {
             v: 1.0,
             a: 1e-52,
             j: 30.0,

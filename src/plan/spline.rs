@@ -9,7 +9,7 @@
 //! [`time`] finds the shortest knot times, as one factor on a first guess, for which every
 //! joint stays within its velocity, acceleration and jerk limits.
 
-use super::scurve::Limits;
+use super::scurve::ProfileLimits;
 use crate::robot::{DOF, Joints};
 
 /// Velocity and acceleration at one end of a spline.
@@ -170,7 +170,7 @@ impl Spline {
 
     /// The largest ratio of velocity, acceleration or jerk to its limit, over `per_piece`
     /// samples of every piece and every joint.
-    pub fn peak_ratio(&self, limits: &[Limits; DOF], per_piece: usize) -> f64 {
+    pub fn peak_ratio(&self, limits: &[ProfileLimits; DOF], per_piece: usize) -> f64 {
         let mut worst: f64 = 0.0;
         for piece in &self.pieces {
             for k in 0..=per_piece {
@@ -257,7 +257,7 @@ pub const LIMIT_USE: f64 = 0.995;
 const TIMING_SAMPLES: usize = 64;
 
 /// A first guess of the time between two points: what the slowest joint would need alone.
-pub fn guess_duration(from: &Joints, to: &Joints, limits: &[Limits; DOF]) -> f64 {
+pub fn guess_duration(from: &Joints, to: &Joints, limits: &[ProfileLimits; DOF]) -> f64 {
     let mut t: f64 = 0.0;
     for (i, l) in limits.iter().enumerate() {
         let d = (to[i] - from[i]).abs();
@@ -277,7 +277,7 @@ pub fn time(
     guesses: &[f64],
     start: &Boundary,
     end: &Boundary,
-    limits: &[Limits; DOF],
+    limits: &[ProfileLimits; DOF],
 ) -> Option<(Spline, f64)> {
     let build = |scale: f64| {
         let durations: Vec<f64> = guesses.iter().map(|g| g * scale).collect();
@@ -354,7 +354,7 @@ mod tests {
 
     #[test]
     fn timing_finds_the_shortest_feasible_scale() {
-        let limits = [Limits {
+        let limits = [ProfileLimits {
             v: 1.0,
             a: 3.0,
             j: 30.0,

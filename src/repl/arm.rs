@@ -13,7 +13,7 @@ use crate::robot::{Joints, Robot};
 use crate::sim::{Config, Device, Running};
 
 /// Where the arm is reached.
-pub enum Place {
+pub enum Endpoint {
     /// A serial device (or a simulator's pty), at this speed.
     Port {
         /// Its path.
@@ -34,7 +34,7 @@ pub struct Arm {
     /// The session, while it is open (a failed link closes it; the next motion opens again).
     pub connection: Option<Connection>,
     simulator: Option<Running>,
-    place: Place,
+    place: Endpoint,
 }
 
 /// Why the arm could not be reached.
@@ -49,15 +49,15 @@ impl Arm {
     /// Opens the port (starting the built-in simulator in `scene` at the zero position first,
     /// for [`Place::Builtin`]) and the session.
     pub fn open(
-        place: Place,
+        place: Endpoint,
         robot: &Robot,
         scene: &Scene,
         clock: &Clock,
         interrupt: &AtomicBool,
     ) -> Result<Arm, Unreachable> {
         let (simulator, path, baud) = match &place {
-            Place::Port { path, baud } => (None, path.clone(), *baud),
-            Place::Builtin => {
+            Endpoint::Port { path, baud } => (None, path.clone(), *baud),
+            Endpoint::Builtin => {
                 let running = start_simulator(robot, scene, Joints::zeros(), clock)?;
                 let path = running.path.clone();
                 (Some(running), path, 115_200)
@@ -68,8 +68,8 @@ impl Arm {
             why: e.to_string(),
         })?;
         let name = match &place {
-            Place::Builtin => format!("the built-in simulator ({path})"),
-            Place::Port { .. } => path.clone(),
+            Endpoint::Builtin => format!("the built-in simulator ({path})"),
+            Endpoint::Port { .. } => path.clone(),
         };
         let mut arm = Arm {
             name,
@@ -87,7 +87,7 @@ impl Arm {
 
     /// Whether this is the built-in simulator.
     pub fn builtin(&self) -> bool {
-        matches!(self.place, Place::Builtin)
+        matches!(self.place, Endpoint::Builtin)
     }
 
     /// Opens the session, if it is not open.

@@ -215,7 +215,7 @@ fn jog(rest: &[&str], robot: &Robot) -> Result<Command, String> {
             return Err(format!(
                 "a turn is at most 180deg either way (it goes the short way round); turn in \
                  steps, or jog a joint (`jog j6 {}`)",
-                crate::lang::value::short(v.to_degrees())
+                crate::diagnostic::short(v.to_degrees())
             ));
         }
     }

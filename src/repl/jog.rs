@@ -9,8 +9,8 @@ use crate::lang::mission::{
     DEFAULT_LINEAR_ACCEL, DEFAULT_LINEAR_SPEED, Instruction, InstructionKind, Limits, Mission,
     Move, MoveKind, Scene, Target, Waypoint,
 };
-use crate::lang::source::Span;
 use crate::robot::Robot;
+use crate::source::Span;
 use crate::state::ArmState;
 
 /// How jogs move.
@@ -120,8 +120,8 @@ pub fn mission(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::lang::source::FileId;
     use crate::robot::Joints;
+    use crate::source::FileId;
 
     fn target(axis: Axis, by: f64, tool: &Isometry3<f64>) -> (MoveKind, Target) {
         let robot = Robot::zju1();

@@ -30,17 +30,17 @@ use jog::JogSettings;
 use save::Taught;
 
 use crate::clock::Clock;
-use crate::diagnostic::Diagnostics;
 use crate::diagnostic::render::{Style, render};
+use crate::diagnostic::{Diagnostics, short};
 use crate::exec::Failure;
 use crate::exec::connection::place_blocks;
 use crate::exec::stream::{Setpoints, Streamed};
 use crate::lang::mission::{Mission, Scene};
-use crate::lang::source::SourceMap;
 use crate::lang::value::Value;
 use crate::lang::{Loader, Session};
 use crate::pipeline::{self, Outcome};
 use crate::robot::{Joints, Robot};
+use crate::source::SourceMap;
 use crate::state::ArmState;
 use crate::world::World;
 use crate::world::expect::evaluate;
@@ -701,7 +701,7 @@ impl<'a> Repl<'a> {
     fn load(&mut self, path: &str, input: &str) -> Done {
         let span = self.session.command(input);
         let at = input.find(path).unwrap_or(0);
-        let path_span = crate::lang::source::Span::new(span.file, at, at + path.len());
+        let path_span = crate::source::Span::new(span.file, at, at + path.len());
         let before = self.session.names();
         let found = self.session.load(path, path_span);
         self.show(&found, self.session.sources());
@@ -942,8 +942,4 @@ fn list(names: &[&str]) -> String {
             .collect::<Vec<_>>()
             .join(", ")
     }
-}
-
-fn short(v: f64) -> String {
-    crate::lang::value::short(v)
 }

@@ -150,7 +150,7 @@ fn number(v: f64) -> String {
     if v.abs() < 5e-4 {
         "0".to_string()
     } else {
-        crate::lang::value::short(v)
+        crate::diagnostic::short(v)
     }
 }
 

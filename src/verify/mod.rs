@@ -17,10 +17,10 @@
 use crate::collision::{Against, Collider, Contact, Nearest, Probe};
 use nalgebra::Isometry3;
 
+use crate::diagnostic::short;
 use crate::diagnostic::{Code, Diagnostic, Diagnostics};
 use crate::geometry::rad_to_deg;
 use crate::lang::mission::{InstructionKind, Mission};
-use crate::lang::value::short;
 use crate::plan::line::LineProfile;
 use crate::plan::spline::JointState;
 use crate::plan::trajectory::{EventKind, Motion, Segment, Trajectory};

@@ -163,14 +163,14 @@ impl Iterator for Samples<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::plan::scurve::{Limits, SCurve};
+    use crate::plan::scurve::{ProfileLimits, SCurve};
     use crate::plan::trajectory::SegmentKind;
     use crate::robot::Joints;
     use nalgebra::Isometry3;
 
     /// Joint 1 from 0 to `degrees` on a rest-to-rest S-curve that takes at least `seconds`.
     fn motion(degrees: f64, seconds: f64) -> Segment {
-        let limits = Limits {
+        let limits = ProfileLimits {
             v: 1.0,
             a: 1.0,
             j: 1.0,

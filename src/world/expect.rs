@@ -4,9 +4,9 @@
 use nalgebra::Vector3;
 
 use super::World;
+use crate::diagnostic::short;
 use crate::geometry::{rad_to_deg, wrap_to_pi};
 use crate::lang::mission::{Expect, Place};
-use crate::lang::value::short;
 
 /// How one `expect` came out.
 #[derive(Clone, Debug, PartialEq)]
@@ -123,8 +123,8 @@ mod tests {
     use super::*;
     use crate::geometry::pose_from_xyz_euler;
     use crate::lang::mission::{Block, Scene};
-    use crate::lang::source::{FileId, Span};
     use crate::robot::Robot;
+    use crate::source::{FileId, Span};
 
     fn span() -> Span {
         Span::new(FileId(0), 0, 0)

@@ -6,8 +6,9 @@ pub mod expect;
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
+use crate::geometry::top_of;
 use crate::geometry::{Pose, Solid, hull_contains};
-use crate::lang::mission::{Scene, top_of};
+use crate::lang::mission::Scene;
 use crate::robot::SuctionCup;
 
 /// A block's current state.
@@ -268,7 +269,7 @@ mod tests {
     use super::*;
     use crate::geometry::pose_from_xyz_euler;
     use crate::lang::mission::Block;
-    use crate::lang::source::{FileId, Span};
+    use crate::source::{FileId, Span};
 
     fn scene() -> Scene {
         let span = Span::new(FileId(0), 0, 0);

@@ -3,27 +3,102 @@
 use nalgebra::{Translation3, Vector3};
 
 use crate::lang::mission::{Block, SCENE_EXTENT_MM};
-use crate::lang::source::Span;
+use crate::source::Span;
 
 use super::scope::{Item, Wanted};
 use super::{Ctx, Elaborator, Reported};
+use crate::diagnostic::short;
 use crate::diagnostic::{Code, Diagnostic};
 use crate::geometry::{Pose, pose_from_xyz_euler, rotation_from_euler_xyz};
 use crate::lang::ast::{Call, Expr};
 use crate::lang::units::Dim;
-use crate::lang::value::{Value, short};
+use crate::lang::value::Value;
 use crate::robot::Joints;
 
-/// The built-in functions with their signatures, for help lines.
-const BUILTINS: &[(&str, &str)] = &[
-    ("p", "p(x, y, z, rx, ry, rz)"),
-    ("j", "j(q1, q2, q3, q4, q5, q6)"),
-    ("offset", "offset(pose, dx, dy, dz)"),
-    ("above", "above(pose, height)"),
-    ("reltool", "reltool(pose, dx, dy, dz[, rx, ry, rz])"),
-    ("fk", "fk(joints)"),
-    ("top", "top(block)"),
-];
+/// A built-in function.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Builtin {
+    /// `p(x, y, z, rx, ry, rz)`: a pose.
+    P,
+    /// `j(q1, ..., q6)`: joint angles.
+    J,
+    /// `offset(pose, dx, dy, dz)`: a pose moved in the base frame.
+    Offset,
+    /// `above(pose, height)`: a pose raised along the base's z.
+    Above,
+    /// `reltool(pose, dx, dy, dz[, rx, ry, rz])`: a pose moved in its own frame.
+    Reltool,
+    /// `fk(joints)`: the tool pose of joint angles.
+    Fk,
+    /// `top(block)`: the cup pose on a block's top face.
+    Top,
+}
+
+impl Builtin {
+    /// Every built-in function.
+    const ALL: [Builtin; 7] = [
+        Builtin::P,
+        Builtin::J,
+        Builtin::Offset,
+        Builtin::Above,
+        Builtin::Reltool,
+        Builtin::Fk,
+        Builtin::Top,
+    ];
+
+    /// The built-in called `name`, if any.
+    fn named(name: &str) -> Option<Builtin> {
+        Builtin::ALL.into_iter().find(|b| b.name() == name)
+    }
+
+    /// The name a script calls it by.
+    fn name(self) -> &'static str {
+        match self {
+            Builtin::P => "p",
+            Builtin::J => "j",
+            Builtin::Offset => "offset",
+            Builtin::Above => "above",
+            Builtin::Reltool => "reltool",
+            Builtin::Fk => "fk",
+            Builtin::Top => "top",
+        }
+    }
+
+    /// Its signature, for help lines.
+    fn signature(self) -> &'static str {
+        match self {
+            Builtin::P => "p(x, y, z, rx, ry, rz)",
+            Builtin::J => "j(q1, q2, q3, q4, q5, q6)",
+            Builtin::Offset => "offset(pose, dx, dy, dz)",
+            Builtin::Above => "above(pose, height)",
+            Builtin::Reltool => "reltool(pose, dx, dy, dz[, rx, ry, rz])",
+            Builtin::Fk => "fk(joints)",
+            Builtin::Top => "top(block)",
+        }
+    }
+
+    /// The numbers of arguments it takes.
+    fn arities(self) -> &'static [usize] {
+        match self {
+            Builtin::P | Builtin::J => &[6],
+            Builtin::Offset => &[4],
+            Builtin::Above => &[2],
+            Builtin::Reltool => &[4, 7],
+            Builtin::Fk | Builtin::Top => &[1],
+        }
+    }
+
+    /// How many values it takes, in words: `6 values`, `4 or 7 values`.
+    fn takes(self) -> String {
+        let counts: Vec<String> = self.arities().iter().map(ToString::to_string).collect();
+        let plural = if self.arities() == [1] {
+            "value"
+        } else {
+            "values"
+        };
+        format!("{} {plural}", counts.join(" or "))
+    }
+}
 
 /// The arguments of `p(...)` by name, for help lines.
 const POSE_SLOTS: &[&str] = &["x", "y", "z", "rx", "ry", "rz"];
@@ -36,41 +111,29 @@ const JOINT_SLOTS: &[&str] = &["q1", "q2", "q3", "q4", "q5", "q6"];
 
 /// The names of the built-in functions.
 pub(crate) fn names() -> impl Iterator<Item = &'static str> {
-    BUILTINS.iter().map(|(n, _)| *n)
+    Builtin::ALL.into_iter().map(Builtin::name)
 }
 
 /// Whether `name` is a built-in function.
 pub(super) fn is_builtin(name: &str) -> bool {
-    BUILTINS.iter().any(|(n, _)| *n == name)
+    Builtin::named(name).is_some()
 }
 
 impl Elaborator<'_> {
     /// The value of a call in an expression: a built-in function.
     pub(super) fn call_builtin(&mut self, call: &Call, ctx: &Ctx) -> Result<Value, Reported> {
         let name = call.name.name.as_str();
-        let Some((_, signature)) = BUILTINS.iter().find(|(n, _)| *n == name) else {
+        let Some(builtin) = Builtin::named(name) else {
             return Err(self.not_a_function(call, ctx));
         };
-        let arity_ok = match name {
-            "p" | "j" => call.args.len() == 6,
-            "offset" => call.args.len() == 4,
-            "above" => call.args.len() == 2,
-            "reltool" => call.args.len() == 4 || call.args.len() == 7,
-            _ => call.args.len() == 1,
-        };
-        if !arity_ok {
+        let signature = builtin.signature();
+        if !builtin.arities().contains(&call.args.len()) {
             let d = Diagnostic::error(
                 Code::Arity,
                 call.span,
                 format!(
                     "`{name}` takes {}, found {}",
-                    match name {
-                        "p" | "j" => "6 values",
-                        "offset" => "4 values",
-                        "above" => "2 values",
-                        "reltool" => "4 or 7 values",
-                        _ => "1 value",
-                    },
+                    builtin.takes(),
                     call.args.len()
                 ),
             )
@@ -80,7 +143,7 @@ impl Elaborator<'_> {
         }
         let mut args = Vec::with_capacity(call.args.len());
         // `top` takes a block: a misspelt name there is matched against the blocks.
-        let wanted = if name == "top" {
+        let wanted = if builtin == Builtin::Top {
             Wanted::Block
         } else {
             Wanted::Value
@@ -92,30 +155,30 @@ impl Elaborator<'_> {
             return Ok(Value::Unknown);
         }
         let (l, a) = (Dim::LENGTH, Dim::ANGLE);
-        match name {
-            "p" => {
+        match builtin {
+            Builtin::P => {
                 let v = self.bare_all(&args, &[l, l, l, a, a, a], POSE_SLOTS, signature, ctx)?;
                 Ok(Value::Pose(pose_from_xyz_euler(
                     [v[0], v[1], v[2]],
                     [v[3], v[4], v[5]],
                 )))
             }
-            "j" => {
+            Builtin::J => {
                 let v = self.bare_all(&args, &[a; 6], JOINT_SLOTS, signature, ctx)?;
                 Ok(Value::Joints(Joints::from_column_slice(&v)))
             }
-            "offset" => {
+            Builtin::Offset => {
                 let pose = self.pose_arg(&args[0], ctx)?;
                 let d = self.bare_all(&args[1..], &[l; 3], DELTA_SLOTS, signature, ctx)?;
                 Ok(Value::Pose(Translation3::new(d[0], d[1], d[2]) * pose))
             }
-            "above" => {
+            Builtin::Above => {
                 let pose = self.pose_arg(&args[0], ctx)?;
                 let (v, s) = &args[1];
                 let h = self.quantity(v, *s, l, ctx)?;
                 Ok(Value::Pose(Translation3::new(0.0, 0.0, h) * pose))
             }
-            "reltool" => {
+            Builtin::Reltool => {
                 let pose = self.pose_arg(&args[0], ctx)?;
                 let d = self.bare_all(&args[1..4], &[l; 3], DELTA_SLOTS, signature, ctx)?;
                 let r = if args.len() == 7 {
@@ -129,14 +192,14 @@ impl Elaborator<'_> {
                 );
                 Ok(Value::Pose(pose * local))
             }
-            "fk" => {
+            Builtin::Fk => {
                 let (v, s) = &args[0];
                 let Value::Joints(q) = v else {
                     return Err(self.wrong_kind(v, *s, "joints", ctx));
                 };
                 Ok(Value::Pose(self.robot.flange(q) * ctx.settings.tool))
             }
-            _ => {
+            Builtin::Top => {
                 let (v, s) = &args[0];
                 let Value::Block(b) = v else {
                     return Err(self.wrong_kind(v, *s, "a block", ctx));
@@ -258,16 +321,12 @@ impl Elaborator<'_> {
                 .label("called here")
                 .help(format!(
                     "the functions are {}",
-                    BUILTINS
-                        .iter()
-                        .map(|(_, s)| *s)
-                        .collect::<Vec<_>>()
-                        .join(", ")
+                    Builtin::ALL.map(Builtin::signature).join(", ")
                 ));
                 self.report_in(ctx, d)
             }
             None => {
-                let names: Vec<&str> = BUILTINS.iter().map(|(n, _)| *n).collect();
+                let names: Vec<&str> = names().collect();
                 self.unknown_name(&ctx.env, name, Wanted::Function, &names)
             }
         }

@@ -2,11 +2,12 @@
 
 use super::scope::{Item, Wanted};
 use super::{Ctx, Elaborator, Reported};
+use crate::diagnostic::short;
 use crate::diagnostic::{Code, Diagnostic};
 use crate::lang::ast::{BinOp, Expr, ExprKind};
-use crate::lang::source::Span;
 use crate::lang::units::{Dim, Unit};
-use crate::lang::value::{Value, short};
+use crate::lang::value::Value;
+use crate::source::Span;
 
 impl Elaborator<'_> {
     /// The value of an expression.

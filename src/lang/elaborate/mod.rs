@@ -26,10 +26,10 @@ use scope::{Env, Frame};
 
 use super::ast::{Body, Ident};
 use super::mission::{Limits, Mission};
-use super::source::{FileId, SourceMap, Span};
 use super::syntax;
 use crate::diagnostic::{Code, Diagnostic, Diagnostics, Site};
 use crate::robot::Robot;
+use crate::source::{FileId, SourceMap, Span};
 
 /// The names of the built-in functions (`p`, `j`, `top`, ...).
 pub fn builtin_names() -> impl Iterator<Item = &'static str> {
@@ -432,7 +432,7 @@ impl<'a> Elaborator<'a> {
         let shown = resolved.display();
         let not_text = e
             .get_ref()
-            .and_then(|inner| inner.downcast_ref::<super::source::NotText>());
+            .and_then(|inner| inner.downcast_ref::<crate::source::NotText>());
         let relative = || {
             let dir = importer
                 .parent()

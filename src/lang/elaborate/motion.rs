@@ -1,13 +1,14 @@
 //! Motion statements, their options, and the settings that shape them.
 
 use super::{Ctx, Elaborator, Reported};
+use crate::diagnostic::short;
 use crate::diagnostic::{Code, Diagnostic};
 use crate::lang::ast::{self, Axis, Expr, MotionOption, OptionKind, Setting};
 use crate::lang::mission::{InstructionKind, Limits, Move, MoveKind, Target, Waypoint};
-use crate::lang::source::Span;
 use crate::lang::units::Dim;
-use crate::lang::value::{Value, short};
+use crate::lang::value::Value;
 use crate::robot::{Branch, Elbow, Joints, Shoulder, Wrist};
+use crate::source::Span;
 
 /// A speed or acceleration as written: a ratio, or an absolute quantity.
 enum Rate {
@@ -16,7 +17,7 @@ enum Rate {
 }
 
 impl Elaborator<'_> {
-    pub(super) fn motion(&mut self, m: &ast::Motion, span: Span, ctx: &Ctx) {
+    pub(super) fn motion(&mut self, m: &ast::MotionStmt, span: Span, ctx: &Ctx) {
         let kind = match m.kind {
             ast::MoveKind::Linear => MoveKind::Linear,
             ast::MoveKind::Joint | ast::MoveKind::Home => MoveKind::Joint,
@@ -448,7 +449,7 @@ fn rate_help(n: f64, dim: Dim, example: &str) -> String {
             "to cap every joint's acceleration",
         ),
     };
-    let short = crate::lang::value::short;
+    let short = crate::diagnostic::short;
     if n > 0.0 && n <= 100.0 {
         let percent = short(if n <= 1.0 { n * 100.0 } else { n });
         format!(

@@ -7,9 +7,9 @@ use crate::lang::ast::{ExpectPlace, Expr, Ident, Triple};
 use crate::lang::mission::{
     Block, DEFAULT_EXPECT_TOLERANCE_DEG, DEFAULT_EXPECT_TOLERANCE_MM, Expect, Obstacle, Place,
 };
-use crate::lang::source::Span;
 use crate::lang::units::Dim;
 use crate::lang::value::{BlockId, Value};
+use crate::source::Span;
 
 /// Tolerance on a block's tilt (rad): a block must rest flat.
 const FLAT: f64 = 1e-6;

@@ -7,9 +7,9 @@ use std::rc::Rc;
 use super::{Elaborator, ProcId, Reported};
 use crate::diagnostic::{Code, Diagnostic};
 use crate::lang::ast::Ident;
-use crate::lang::source::{FileId, Span};
 use crate::lang::suggest;
 use crate::lang::value::Value;
+use crate::source::{FileId, Span};
 
 /// What a name stands for.
 #[derive(Clone, Debug)]

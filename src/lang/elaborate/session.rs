@@ -17,10 +17,10 @@ use super::scope::{BindingInfo, Entry as Binding, Env, Frame, Item};
 use super::{Ctx, Elaborator, Loader, Mode, Settings};
 use crate::diagnostic::Diagnostics;
 use crate::lang::mission::{Limits, Mission, Scene};
-use crate::lang::source::{FileId, SourceMap, Span};
 use crate::lang::syntax;
 use crate::lang::value::Value;
 use crate::robot::Robot;
+use crate::source::{FileId, SourceMap, Span};
 
 /// What a binding made from outside the language is called in messages.
 const TAUGHT: &str = "taught point";

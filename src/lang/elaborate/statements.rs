@@ -4,11 +4,12 @@ use std::rc::Rc;
 
 use super::scope::{Frame, Item, Wanted};
 use super::{Ctx, Elaborator, Mode, ProcDef, ProcId};
+use crate::diagnostic::short;
 use crate::diagnostic::{Code, Diagnostic, Site};
 use crate::lang::ast::{Body, Call, Expr, File, Ident, Stmt, StmtKind};
 use crate::lang::mission::{Instruction, InstructionKind};
-use crate::lang::source::Span;
-use crate::lang::value::{Value, short};
+use crate::lang::value::Value;
+use crate::source::Span;
 
 /// Names bound at the top level of a file, with their spans (for "bound later" help).
 pub(super) fn top_level_names(file: &File) -> Vec<(String, Span)> {

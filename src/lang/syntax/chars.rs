@@ -9,7 +9,7 @@
 
 use super::code_chars;
 use crate::diagnostic::{Code, Diagnostic};
-use crate::lang::source::{FileId, Span};
+use crate::source::{FileId, Span};
 
 /// Characters that look like (or stand for) ASCII, with their Unicode names and the ASCII to
 /// write. The full-width forms `U+FF01..U+FF5E` are computed, not listed.

@@ -4,9 +4,9 @@ use pest::error::{Error, ErrorVariant, InputLocation};
 
 use super::parser::Rule;
 use crate::diagnostic::{Code, Diagnostic};
-use crate::lang::source::{FileId, Span};
 use crate::lang::suggest::closest;
 use crate::lang::units::Unit;
+use crate::source::{FileId, Span};
 
 /// Keywords that start a statement, for "did you mean" on the first word of a line.
 const STATEMENT_WORDS: &[&str] = &[

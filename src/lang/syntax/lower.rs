@@ -9,11 +9,11 @@ use super::parser::Rule;
 use super::syntax_error;
 use crate::diagnostic::{Code, Diagnostic};
 use crate::lang::ast::{
-    Axis, BinOp, Body, Call, ExpectPlace, Expr, ExprKind, File, Ident, Motion, MotionOption,
+    Axis, BinOp, Body, Call, ExpectPlace, Expr, ExprKind, File, Ident, MotionOption, MotionStmt,
     MoveKind, OptionKind, Setting, Stmt, StmtKind, Triple,
 };
-use crate::lang::source::{FileId, Span};
 use crate::lang::units::Unit;
+use crate::source::{FileId, Span};
 
 type Result<T> = std::result::Result<T, Diagnostic>;
 
@@ -233,7 +233,7 @@ impl Lower {
         })
     }
 
-    fn lower_motion(&self, pair: Pair<'_, Rule>, span: Span) -> Result<Motion> {
+    fn lower_motion(&self, pair: Pair<'_, Rule>, span: Span) -> Result<MotionStmt> {
         let mut inner = pair.into_inner();
         let kind_pair = self.next(&mut inner, span)?;
         let kind = match kind_pair.as_str() {
@@ -246,7 +246,7 @@ impl Lower {
         let options = inner
             .map(|p| self.lower_option(p))
             .collect::<Result<Vec<_>>>()?;
-        Ok(Motion {
+        Ok(MotionStmt {
             kind,
             keyword,
             target: Some(target),
@@ -254,13 +254,13 @@ impl Lower {
         })
     }
 
-    fn lower_home(&self, pair: Pair<'_, Rule>, span: Span) -> Result<Motion> {
+    fn lower_home(&self, pair: Pair<'_, Rule>, span: Span) -> Result<MotionStmt> {
         let mut inner = pair.into_inner();
         let keyword = self.span(&self.next(&mut inner, span)?);
         let options = inner
             .map(|p| self.lower_option(p))
             .collect::<Result<Vec<_>>>()?;
-        Ok(Motion {
+        Ok(MotionStmt {
             kind: MoveKind::Home,
             keyword,
             target: None,

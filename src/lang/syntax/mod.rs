@@ -13,8 +13,8 @@ mod lower;
 use pest::Parser as _;
 
 use super::ast;
-use super::source::{FileId, Span};
 use crate::diagnostic::{Code, Diagnostic};
+use crate::source::{FileId, Span};
 
 #[allow(missing_docs, unreachable_pub, clippy::pedantic)]
 mod parser {
@@ -49,7 +49,7 @@ pub const MAX_OPERATORS_PER_LINE: usize = 256;
 
 /// Parses a whole file, recovering from syntax errors statement by statement.
 pub fn parse_file(file: FileId, text: &str) -> Parsed {
-    if let std::borrow::Cow::Owned(fixed) = super::source::with_line_feeds(text) {
+    if let std::borrow::Cow::Owned(fixed) = crate::source::with_line_feeds(text) {
         return parse_file(file, &fixed);
     }
     // A byte-order mark (Windows editors write one) is not part of the script.

@@ -224,9 +224,20 @@ pub fn with_line_feeds(text: &str) -> Cow<'_, str> {
 }
 
 /// Every file of one run: the root script and what it imports.
-#[derive(Debug, Default)]
+#[derive(Debug)]
 pub struct SourceMap {
     files: Vec<SourceFile>,
+    /// What [`SourceMap::file`] gives while no file is loaded: an empty file with no path.
+    empty: SourceFile,
+}
+
+impl Default for SourceMap {
+    fn default() -> SourceMap {
+        SourceMap {
+            files: Vec::new(),
+            empty: SourceFile::new(PathBuf::new(), Arc::from("")),
+        }
+    }
 }
 
 impl SourceMap {
@@ -245,10 +256,10 @@ impl SourceMap {
     /// The file with this id.
     ///
     /// Ids come only from [`SourceMap::add`] on this map; an id from elsewhere gives the last
-    /// file rather than a panic.
+    /// file, and any id on an empty map an empty file with an empty path, rather than a panic.
     pub fn file(&self, id: FileId) -> &SourceFile {
         let index = (id.0 as usize).min(self.files.len().saturating_sub(1));
-        &self.files[index]
+        self.files.get(index).unwrap_or(&self.empty)
     }
 
     /// The id of an already loaded path.
@@ -320,6 +331,16 @@ mod tests {
         assert_eq!(f.line_column(7), (2, 4));
         assert_eq!(f.line_column(8), (3, 1));
         assert_eq!(map.location(Span::new(id, 4, 5)).to_string(), "a.arm:2:2");
+    }
+
+    #[test]
+    fn an_id_the_map_never_gave_reads_an_empty_file_not_a_panic() {
+        let empty = SourceMap::new();
+        assert_eq!(empty.file(FileId(3)).text.as_ref(), "");
+        assert_eq!(empty.location(Span::new(FileId(0), 5, 9)).to_string(), ":1:1");
+        let mut map = SourceMap::new();
+        let id = map.add("a.arm", "wait 1s");
+        assert_eq!(map.file(FileId(id.0 + 7)).text.as_ref(), "wait 1s");
     }
 
     #[test]
