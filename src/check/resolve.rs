@@ -402,14 +402,64 @@ fn limits_of(robot: &Robot, q: &Joints, point: &Waypoint, what: &str) -> Result<
                 short(rad_to_deg(value)),
                 short(rad_to_deg(limit))
             ))
-            .help(format!(
-                "joint {} moves between {} and {} deg",
-                i + 1,
-                short(rad_to_deg(l.min)),
-                short(rad_to_deg(l.max))
-            )))
+            .help({
+                let (nearest, same_pose) = nearest_within(robot, q);
+                let what = if same_pose {
+                    "the same pose within the limits is"
+                } else {
+                    "the nearest joints within the limits are"
+                };
+                format!(
+                    "joint {} moves between {} and {} deg{}; {what} `{nearest}`",
+                    i + 1,
+                    short(rad_to_deg(l.min)),
+                    short(rad_to_deg(l.max)),
+                    others_beyond(robot, q, i),
+                )
+            }))
         }
     }
+}
+
+/// `, and joints 4 and 5 are beyond theirs`: the joints other than `first` outside their limits.
+fn others_beyond(robot: &Robot, q: &Joints, first: usize) -> String {
+    let others: Vec<String> = (robot.limits().iter().zip(q.iter()).enumerate())
+        .filter(|(i, (l, v))| *i != first && !l.contains(**v))
+        .map(|(i, _)| (i + 1).to_string())
+        .collect();
+    match others.as_slice() {
+        [] => String::new(),
+        [one] => format!(", and joint {one} is beyond its limit too"),
+        [rest @ .., last] => format!(
+            ", and joints {} and {last} are beyond theirs too",
+            rest.join(", ")
+        ),
+    }
+}
+
+/// `j(0, 0, 120, 0, 0, 0)`: the joints within the limits nearest `q`, as a script writes them
+/// (degrees), and whether they are the same pose (each joint outside its limits only turned by
+/// whole turns, `400deg` as `40`) rather than the nearest pose within the limits.
+fn nearest_within(robot: &Robot, q: &Joints) -> (String, bool) {
+    let turn = std::f64::consts::TAU;
+    let mut same_pose = true;
+    let values: Vec<String> = (robot.limits().iter().zip(q.iter()))
+        .map(|(l, &v)| {
+            if l.contains(v) {
+                return v;
+            }
+            let turns = [v - turn, v + turn, v - 2.0 * turn, v + 2.0 * turn];
+            turns
+                .into_iter()
+                .find(|w| l.contains(*w))
+                .unwrap_or_else(|| {
+                    same_pose = false;
+                    v.clamp(l.min, l.max)
+                })
+        })
+        .map(|v| short(rad_to_deg(v)))
+        .collect();
+    (format!("j({})", values.join(", ")), same_pose)
 }
 
 /// A pose IK cannot solve, with what its diagnostic says about it.

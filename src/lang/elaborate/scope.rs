@@ -201,6 +201,14 @@ impl Elaborator<'_> {
                  names and those of the files it imports",
                 name.name
             ));
+        } else if let Some(help) = per_time_word(self.sources.before(name.span), &name.name) {
+            d = Diagnostic::error(
+                Code::Name,
+                name.span,
+                format!("`{}` is not a unit, nor a name bound here", name.name),
+            )
+            .label("not a unit")
+            .help(help);
         } else if let Some(suggestion) = self.suggest(env, &name.name, wanted, extra) {
             // The misspelt use was meant for this binding: do not also call it unused.
             let _ = self.lookup(env, &suggestion);
@@ -270,4 +278,44 @@ impl Elaborator<'_> {
             }
         }
     }
+}
+
+/// `30mm/min`: a speed per a time word that is not a unit (the parse reads `30mm / min`).
+/// `before` is the source text before the word. The help converts the speed to one per second
+/// when the quantity is a literal: `30mm/min` is `0.5mm/s`.
+fn per_time_word(before: &str, word: &str) -> Option<String> {
+    const PER_SECOND: &str = "speeds are per second (`s`)";
+    const WORDS: &[(&[&str], f64, &str)] = &[
+        (&["sec", "secs", "second", "seconds"], 1.0, "write `s` for seconds"),
+        (&["min", "mins", "minute", "minutes"], 60.0, PER_SECOND),
+        (&["h", "hr", "hrs", "hour", "hours"], 3600.0, PER_SECOND),
+    ];
+    let (seconds, what) = WORDS
+        .iter()
+        .find(|(words, ..)| words.contains(&word.to_ascii_lowercase().as_str()))
+        .map(|(_, s, what)| (*s, *what))?;
+    let before = before.trim_end().strip_suffix('/')?.trim_end();
+    // The literal before the `/`: `30mm`, `2.5deg`.
+    let start = before
+        .rfind(|c: char| !(c.is_ascii_alphanumeric() || c == '.'))
+        .map_or(0, |i| i + 1);
+    let literal = &before[start..];
+    let split = literal
+        .find(|c: char| !(c.is_ascii_digit() || c == '.'))
+        .unwrap_or(literal.len());
+    let (number, unit) = literal.split_at(split);
+    // Lengths per second in mm, the unit lines are usually given in.
+    let (scale, per_unit) = match unit {
+        "mm" => (1.0, "mm"),
+        "cm" => (10.0, "mm"),
+        "m" => (1000.0, "mm"),
+        "deg" => (1.0, "deg"),
+        "rad" => (1.0, "rad"),
+        _ => (0.0, ""),
+    };
+    let per_second = number.parse::<f64>().ok().filter(|_| scale > 0.0).map(|n| {
+        let v = crate::diagnostic::short(n * scale / seconds);
+        format!(": `{literal}/{word}` is `{v}{per_unit}/s`")
+    });
+    Some(format!("{what}{}", per_second.unwrap_or_default()))
 }

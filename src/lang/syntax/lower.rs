@@ -27,10 +27,27 @@ pub(super) fn internal(span: Span) -> Diagnostic {
     .help("please report this script; the parser and its grammar disagree")
 }
 
-/// The error for a literal too large to be a number (`1e999mm`), over the whole literal, with
-/// help that fits its unit.
-fn too_large(span: Span, written: &str, unit: Option<Unit>) -> Diagnostic {
+/// Why a number literal has no value.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum BadNumber {
+    /// Beyond the largest `f64` (`1e999`).
+    TooLarge,
+    /// Not zero as written, but below the smallest `f64` (`1e-999`): it would read as 0.
+    TooSmall,
+}
+
+/// The error for a literal too large to be a number (`1e999mm`) or so small that it would
+/// read as 0 (`1e-999mm`), over the whole literal, with help that fits its unit.
+fn bad_number(span: Span, written: &str, unit: Option<Unit>, why: BadNumber) -> Diagnostic {
     use crate::lang::units::Dim;
+    if why == BadNumber::TooSmall {
+        return syntax_error(span, format!("`{written}` is too small to be a number"))
+            .label("below the smallest number: it would read as 0")
+            .help(
+                "check the exponent: a number is at least about 5e-324 (a micrometre is \
+                 `1e-3mm`); write `0` if you mean nothing",
+            );
+    }
     let help = match unit.map(Unit::dim) {
         Some(d) if d == Dim::LENGTH => {
             "check the exponent: the arm reaches less than a metre, and `1e3mm` is one metre"
@@ -488,8 +505,8 @@ impl Lower {
                 let number = self.next(&mut inner, span)?;
                 let unit_pair = self.next(&mut inner, span)?;
                 let unit = Unit::from_symbol(unit_pair.as_str()).ok_or_else(|| internal(span))?;
-                let value =
-                    Self::number(&number).ok_or_else(|| too_large(span, written, Some(unit)))?;
+                let value = Self::number(&number)
+                    .map_err(|why| bad_number(span, written, Some(unit), why))?;
                 Ok(Expr {
                     kind: ExprKind::Quantity(value, unit),
                     span,
@@ -499,7 +516,7 @@ impl Lower {
                 let written = pair.as_str();
                 let mut inner = pair.into_inner();
                 let value = Self::number(&self.next(&mut inner, span)?)
-                    .ok_or_else(|| too_large(span, written, None))?;
+                    .map_err(|why| bad_number(span, written, None, why))?;
                 Ok(Expr {
                     kind: ExprKind::Number(value),
                     span,
@@ -537,9 +554,19 @@ impl Lower {
         Ok(Call { name, args, span })
     }
 
-    /// The value of a number literal; `None` when it is too large to be one (`1e999`).
-    fn number(pair: &Pair<'_, Rule>) -> Option<f64> {
-        pair.as_str().parse::<f64>().ok().filter(|v| v.is_finite())
+    /// The value of a number literal, unless it is too large to be one (`1e999`) or not 0 as
+    /// written but too small to be told from 0 (`1e-999`).
+    fn number(pair: &Pair<'_, Rule>) -> std::result::Result<f64, BadNumber> {
+        let written = pair.as_str();
+        let value = written.parse::<f64>().map_err(|_| BadNumber::TooLarge)?;
+        if !value.is_finite() {
+            return Err(BadNumber::TooLarge);
+        }
+        let mantissa = written.split(['e', 'E']).next().unwrap_or("");
+        if value == 0.0 && mantissa.chars().any(|c| matches!(c, '1'..='9')) {
+            return Err(BadNumber::TooSmall);
+        }
+        Ok(value)
     }
 
     fn ident(&self, pair: Pair<'_, Rule>) -> Ident {
