@@ -613,9 +613,10 @@ fn a_dropped_setpoint_and_a_stall_past_the_watchdog_halt_the_arm() {
         SHORT,
         "dropped-setpoint.csv",
     );
-    assert_stopped(&f, 3);
+    let v = assert_stopped(&f, 3);
     let injected = f.injected.first().expect("dropped");
-    let (kind, at, _) = halted(&f.events).expect("halted");
+    let (kind, at, _) =
+        halted(&f.events).unwrap_or_else(|| panic!("the device did not halt: {v}\n{:?}", f.events));
     assert_eq!(kind, FaultKind::FrameLost);
     assert!(at.duration_since(injected.at) <= 2 * PERIOD);
     // Nothing reaches the device for 300 ms: its watchdog (100 ms) and its queue (100 ms of

@@ -39,7 +39,8 @@ enum Command {
     /// at one height and a side view through the base, as a summary, JSON or an SVG picture.
     Reach(reach::ReachArgs),
     /// Check task scripts: syntax, names, units, reach and joint limits, then plan them and
-    /// check every millisecond of the plan for limits, line fidelity and collisions.
+    /// check the whole plan densely (every millisecond where a joint moves fast) for limits,
+    /// line fidelity and collisions.
     Check(check::CheckArgs),
     /// Plan a task script: its segments, duration and peaks; optionally a CSV of samples and
     /// an SVG plot.

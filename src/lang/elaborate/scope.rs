@@ -286,7 +286,11 @@ impl Elaborator<'_> {
 fn per_time_word(before: &str, word: &str) -> Option<String> {
     const PER_SECOND: &str = "speeds are per second (`s`)";
     const WORDS: &[(&[&str], f64, &str)] = &[
-        (&["sec", "secs", "second", "seconds"], 1.0, "write `s` for seconds"),
+        (
+            &["sec", "secs", "second", "seconds"],
+            1.0,
+            "write `s` for seconds",
+        ),
         (&["min", "mins", "minute", "minutes"], 60.0, PER_SECOND),
         (&["h", "hr", "hrs", "hour", "hours"], 3600.0, PER_SECOND),
     ];
