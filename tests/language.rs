@@ -252,3 +252,69 @@ fn imports_nest_at_most_the_documented_depth() {
         found[0].message
     );
 }
+
+#[test]
+fn a_mission_past_its_source_size_is_refused_before_it_is_parsed() {
+    use armscript::lang::elaborate::MAX_SOURCE_BYTES;
+    let robot = Robot::zju1();
+    let lines = |n: usize| format!("home\n{}", "wait 0s\n".repeat(n));
+    // Just within the bound, in one file: no error.
+    let fits = lines((MAX_SOURCE_BYTES - 5) / 8);
+    let loader = armscript::lang::MemoryLoader::new();
+    let fine = armscript::lang::load_source(Path::new("main.arm"), &fits, &loader, &robot);
+    assert!(!fine.diagnostics.has_errors(), "{:?}", fine.diagnostics);
+    // Past it, in one file, or in all files together: one error, at the file that crosses it.
+    let over = lines(MAX_SOURCE_BYTES / 8);
+    let one = armscript::lang::load_source(Path::new("main.arm"), &over, &loader, &robot);
+    let half = lines(MAX_SOURCE_BYTES / 16);
+    let loader = armscript::lang::MemoryLoader::new().with("half.arm", half.clone());
+    let two = armscript::lang::load_source(
+        Path::new("main.arm"),
+        &format!("import \"half.arm\"\n{half}"),
+        &loader,
+        &robot,
+    );
+    // The import is read after its importer: it is the one that crosses the bound.
+    for (loaded, file) in [(&one, "main.arm"), (&two, "half.arm")] {
+        let found: Vec<_> = loaded.diagnostics.iter().collect();
+        assert_eq!(found.len(), 1, "{found:?}");
+        assert_eq!(found[0].code, armscript::diagnostic::Code::TooLarge);
+        assert!(found[0].message.contains(file), "{}", found[0].message);
+        assert_eq!(
+            loaded.sources.location(found[0].primary.span).to_string(),
+            format!("{file}:1:1")
+        );
+    }
+    assert!(one.mission.instructions.is_empty());
+}
+
+#[test]
+fn a_mission_past_its_motion_count_is_refused_at_the_motion_past_it() {
+    use armscript::lang::elaborate::MAX_MOTIONS;
+    let robot = Robot::zju1();
+    let loader = armscript::lang::MemoryLoader::new();
+    let script = |n: usize| format!("repeat {n} {{\n    moveJ j(0, 10, 0, 0, 0, 0)\n}}\nhome\n");
+    let fine = armscript::lang::load_source(
+        Path::new("main.arm"),
+        &script(MAX_MOTIONS - 1),
+        &loader,
+        &robot,
+    );
+    assert!(!fine.diagnostics.has_errors(), "{:?}", fine.diagnostics);
+    let over =
+        armscript::lang::load_source(Path::new("main.arm"), &script(MAX_MOTIONS), &loader, &robot);
+    let found: Vec<_> = over.diagnostics.iter().collect();
+    assert_eq!(found.len(), 1, "{found:?}");
+    assert_eq!(found[0].code, armscript::diagnostic::Code::TooLarge);
+    assert!(
+        found[0].message.contains("past 100000 motions"),
+        "{}",
+        found[0].message
+    );
+    // The `home` after the loop is the one past the bound.
+    assert_eq!(
+        over.sources.location(found[0].primary.span).to_string(),
+        "main.arm:4:1"
+    );
+    assert_eq!(over.mission.instructions.len(), MAX_MOTIONS);
+}

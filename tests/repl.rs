@@ -555,7 +555,7 @@ fn the_exit_code_says_what_went_wrong_before_the_session() {
 
 #[test]
 fn after_a_lost_link_the_next_motion_opens_a_session_again() {
-    use armscript::link::proxy::{Config as ProxyConfig, Direction, Fault, Proxy};
+    use armscript::link::proxy::{Direction, Fault, Proxy, ProxyConfig};
     let _one_at_a_time = crate::run::real_time();
     let dir = dir("relink");
     let sim = crate::run::Sim::new("tests/fixtures/run_short.arm");

@@ -19,7 +19,7 @@ use armscript::exec::drive::drive;
 use armscript::exec::stream::{Setpoints, Streamer};
 use armscript::lang::{Loader, load};
 use armscript::link::port::{Port, Pty, Serial};
-use armscript::link::proxy::{Config as ProxyConfig, Direction, Fault, Proxy};
+use armscript::link::proxy::{Direction, Fault, Proxy, ProxyConfig};
 use armscript::link::{Link, Received};
 use armscript::pipeline;
 use armscript::protocol::{FaultKind, Message, Setpoint, State, VERSION};

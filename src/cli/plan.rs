@@ -232,7 +232,9 @@ fn text_report(file: &Path, result: &FileResult) -> String {
         let instruction = result.mission.instructions.get(seg.instruction);
         let statement = match instruction.map(|i| &i.kind) {
             // What a log says, as it will be printed.
-            Some(InstructionKind::Log(said)) => first_line(&format!("log: {said}"), 40),
+            Some(InstructionKind::Log(said)) => {
+                first_line(&format!("log: {}", crate::diagnostic::printable(said)), 40)
+            }
             _ => first_line(
                 instruction.map_or("", |i| result.sources.snippet(i.span)),
                 40,

@@ -403,6 +403,7 @@ impl Report<'_> {
         let reached = plan.logs.iter().skip(self.logged.get());
         for (index, text) in reached.take_while(|(index, _)| *index <= last.index) {
             let t = plan.time(*index).as_secs_f64();
+            let text = crate::diagnostic::printable(text);
             bar.line(format!("log at t = {t:.2} s: {text}"));
             self.logged.set(self.logged.get() + 1);
         }

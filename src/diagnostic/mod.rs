@@ -8,6 +8,7 @@ pub mod render;
 mod shown;
 
 pub use number::short;
+pub use shown::printable;
 
 use std::fmt;
 

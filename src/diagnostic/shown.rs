@@ -187,6 +187,30 @@ impl Builder {
     }
 }
 
+/// `text` as it can be printed to a terminal: each character a terminal would act on (an
+/// escape, a bell) or show as nothing drawn as its picture (`␛`, `␇`), as reports draw them.
+/// A script's `log` texts are printed through this.
+pub fn printable(text: &str) -> std::borrow::Cow<'_, str> {
+    if text
+        .chars()
+        .any(|c| needs_picture(c) || c == '\n' || c == '\r')
+    {
+        let drawn = text
+            .chars()
+            .map(|c| {
+                if needs_picture(c) || c == '\n' || c == '\r' {
+                    picture(c)
+                } else {
+                    c
+                }
+            })
+            .collect();
+        std::borrow::Cow::Owned(drawn)
+    } else {
+        std::borrow::Cow::Borrowed(text)
+    }
+}
+
 /// Whether a terminal would show `c` as nothing, or act on it: control characters (but tab),
 /// and the invisible format characters (zero-width spaces, direction marks and overrides).
 fn needs_picture(c: char) -> bool {
@@ -245,6 +269,13 @@ mod tests {
         let first = s.text.lines().next().unwrap_or("");
         assert_eq!(first, format!("{}…", "b".repeat(2 * WINDOW)));
         assert_eq!(&s.text[s.start(at)..s.end(at + 1)], "2");
+    }
+
+    #[test]
+    fn log_texts_print_escapes_and_bells_as_pictures() {
+        assert_eq!(printable("plain text"), "plain text");
+        assert_eq!(printable("\u{1b}[31mred\u{7}"), "\u{241b}[31mred\u{2407}");
+        assert_eq!(printable("a\u{200b}b\nc"), "a\u{fffd}b\u{240a}c");
     }
 
     #[test]

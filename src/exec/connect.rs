@@ -5,7 +5,7 @@ use std::io;
 use std::time::Duration;
 
 use super::Failure;
-use super::machine::{Machine, Step};
+use super::machine::{Machine, MachineStep};
 use crate::link::{Link, Received};
 use crate::protocol::{Block, DOF, FaultKind, Feedback, Message, VERSION, Welcome};
 
@@ -207,14 +207,14 @@ impl Connect<'_> {
 impl Machine for Connect<'_> {
     type Output = Result<DeviceInfo, Failure>;
 
-    fn tick(&mut self, now: Duration, arrived: &[u8]) -> Step<Self::Output> {
+    fn tick(&mut self, now: Duration, arrived: &[u8]) -> MachineStep<Self::Output> {
         let mut out = Vec::new();
         if self.phase == Phase::Start {
             self.phase = Phase::Welcome;
         }
         if self.asked.is_none() {
             self.ask(now, &mut out);
-            return Step::send(out);
+            return MachineStep::send(out);
         }
         let received = self.link.receive(arrived);
         let welcome_next = |k: usize| {
@@ -227,7 +227,7 @@ impl Machine for Connect<'_> {
             match r.clone() {
                 Received::Message(m) => {
                     if let Some(done) = self.answer(now, m, &mut out) {
-                        return Step::done(out, done);
+                        return MachineStep::done(out, done);
                     }
                 }
                 // Before the welcome, noise and numbers from an earlier session mean nothing;
@@ -236,7 +236,7 @@ impl Machine for Connect<'_> {
                 Received::Lost(_) if self.phase == Phase::Welcome || welcome_next(k) => {}
                 Received::Lost(n) => {
                     let why = format!("{n} frames lost in the handshake");
-                    return Step::done(out, Err(failed(why)));
+                    return MachineStep::done(out, Err(failed(why)));
                 }
             }
         }
@@ -248,11 +248,11 @@ impl Machine for Connect<'_> {
                     self.what(),
                     waited.as_secs_f64()
                 );
-                return Step::done(out, Err(failed(why)));
+                return MachineStep::done(out, Err(failed(why)));
             }
             self.ask(now, &mut out);
         }
-        Step::send(out)
+        MachineStep::send(out)
     }
 
     fn next_wake(&self) -> Duration {
@@ -263,8 +263,8 @@ impl Machine for Connect<'_> {
         self.phase != Phase::Start
     }
 
-    fn interrupt(&mut self, _now: Duration) -> Step<Self::Output> {
-        Step::done(Vec::new(), Err(Failure::Interrupted))
+    fn interrupt(&mut self, _now: Duration) -> MachineStep<Self::Output> {
+        MachineStep::done(Vec::new(), Err(Failure::Interrupted))
     }
 
     fn link_failed(&mut self, _now: Duration, error: &io::Error) -> Self::Output {

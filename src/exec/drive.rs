@@ -6,7 +6,7 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
-use super::machine::{Machine, Step};
+use super::machine::{Machine, MachineStep};
 use crate::clock::Clock;
 use crate::link::port::Port;
 
@@ -38,7 +38,7 @@ pub fn drive<M: Machine>(
             let mut step = if arrived > 0 {
                 machine.tick(now, &buf[..arrived])
             } else {
-                Step::send(Vec::new())
+                MachineStep::send(Vec::new())
             };
             if step.done.is_none() {
                 let stop = machine.interrupt(now);

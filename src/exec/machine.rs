@@ -6,22 +6,22 @@ use std::time::Duration;
 
 /// One step of a machine.
 #[derive(Debug)]
-pub struct Step<O> {
+pub struct MachineStep<O> {
     /// Bytes to send now.
     pub send: Vec<u8>,
     /// How it ended, once it has.
     pub done: Option<O>,
 }
 
-impl<O> Step<O> {
+impl<O> MachineStep<O> {
     /// Bytes to send, and not done.
-    pub fn send(send: Vec<u8>) -> Step<O> {
-        Step { send, done: None }
+    pub fn send(send: Vec<u8>) -> MachineStep<O> {
+        MachineStep { send, done: None }
     }
 
     /// Bytes to send, and done.
-    pub fn done(send: Vec<u8>, done: O) -> Step<O> {
-        Step {
+    pub fn done(send: Vec<u8>, done: O) -> MachineStep<O> {
+        MachineStep {
             send,
             done: Some(done),
         }
@@ -34,7 +34,7 @@ pub trait Machine {
     type Output;
 
     /// One step at `now` with the bytes that arrived since the last.
-    fn tick(&mut self, now: Duration, arrived: &[u8]) -> Step<Self::Output>;
+    fn tick(&mut self, now: Duration, arrived: &[u8]) -> MachineStep<Self::Output>;
 
     /// The latest time it must be ticked again if nothing arrives.
     fn next_wake(&self) -> Duration;
@@ -44,7 +44,7 @@ pub trait Machine {
     fn awaiting(&self) -> bool;
 
     /// The user asked to stop (Ctrl-C): what to send, and how it ends.
-    fn interrupt(&mut self, now: Duration) -> Step<Self::Output>;
+    fn interrupt(&mut self, now: Duration) -> MachineStep<Self::Output>;
 
     /// The port failed (the device is gone): how it ends.
     fn link_failed(&mut self, now: Duration, error: &io::Error) -> Self::Output;

@@ -9,7 +9,7 @@ use std::io;
 use std::time::Duration;
 
 use super::Failure;
-use super::machine::{Machine, Step};
+use super::machine::{Machine, MachineStep};
 use crate::link::{Link, Received};
 use crate::plan::trajectory::{EventKind, Trajectory};
 use crate::protocol::{Feedback, Message, Setpoint, State, Welcome};
@@ -479,7 +479,7 @@ impl<'a> Streamer<'a> {
 impl Machine for Streamer<'_> {
     type Output = Streamed;
 
-    fn tick(&mut self, now: Duration, arrived: &[u8]) -> Step<Streamed> {
+    fn tick(&mut self, now: Duration, arrived: &[u8]) -> MachineStep<Streamed> {
         let mut out = Vec::new();
         self.now = now;
         let mut arrived = arrived;
@@ -488,23 +488,23 @@ impl Machine for Streamer<'_> {
                 self.link.send(&Message::Enable { on: true }, &mut out);
                 self.phase = Phase::Enabling { since: now };
                 self.last_sent = now;
-                return Step::send(out);
+                return MachineStep::send(out);
             }
             Phase::Enabling { since } => {
                 self.enabling(now, since, arrived, &mut out);
                 if self.phase != Phase::Streaming {
-                    return Step::send(out);
+                    return MachineStep::send(out);
                 }
                 // Ready: on to the stream, whose prefill goes out with it.
                 arrived = &[];
             }
             Phase::Stopping { .. } => {
                 if self.stopping(now, arrived, &mut out) {
-                    return Step::done(out, self.finish(now));
+                    return MachineStep::done(out, self.finish(now));
                 }
-                return Step::send(out);
+                return MachineStep::send(out);
             }
-            Phase::Done => return Step::done(out, self.finish(now)),
+            Phase::Done => return MachineStep::done(out, self.finish(now)),
             Phase::Streaming => {}
         }
         for received in self.link.receive(arrived) {
@@ -514,24 +514,24 @@ impl Machine for Streamer<'_> {
                     let _ = self.feedback(f);
                     if f.state != State::Streaming {
                         self.result.halt_confirmed = Some(true);
-                        return Step::done(out, self.finish(now));
+                        return MachineStep::done(out, self.finish(now));
                     }
                 }
                 continue;
             }
             if self.received(now, received, &mut out) {
-                return Step::done(out, self.finish(now));
+                return MachineStep::done(out, self.finish(now));
             }
         }
         if matches!(self.phase, Phase::Stopping { .. }) {
-            return Step::send(out);
+            return MachineStep::send(out);
         }
         if now > self.last_heard + self.silence_allowed() {
             let silent = now.saturating_sub(self.last_heard);
             let reason = format!("no word from the device for {} ms", silent.as_millis());
             let at = self.next_to_apply();
             self.fail(now, &mut out, Failure::Link { reason }, Some(at));
-            return Step::send(out);
+            return MachineStep::send(out);
         }
         let before = self.result.sent;
         while self.may_send(now) {
@@ -554,7 +554,7 @@ impl Machine for Streamer<'_> {
             self.link.send(&Message::Heartbeat, &mut out);
             self.last_sent = now;
         }
-        Step::send(out)
+        MachineStep::send(out)
     }
 
     fn next_wake(&self) -> Duration {
@@ -585,13 +585,13 @@ impl Machine for Streamer<'_> {
         }
     }
 
-    fn interrupt(&mut self, now: Duration) -> Step<Streamed> {
+    fn interrupt(&mut self, now: Duration) -> MachineStep<Streamed> {
         let mut out = Vec::new();
         match self.phase {
             // Nothing has moved: nothing to stop.
             Phase::Start => {
                 self.result.failure = Some((Failure::Interrupted, Some(0)));
-                return Step::done(out, self.finish(now));
+                return MachineStep::done(out, self.finish(now));
             }
             Phase::Enabling { .. } | Phase::Streaming => {
                 let at = self.next_to_apply();
@@ -599,7 +599,7 @@ impl Machine for Streamer<'_> {
             }
             Phase::Stopping { .. } | Phase::Done => {}
         }
-        Step::send(out)
+        MachineStep::send(out)
     }
 
     fn link_failed(&mut self, now: Duration, error: &io::Error) -> Streamed {

@@ -160,7 +160,7 @@ pub struct Triple {
 
 /// `moveJ`, `moveL` or `home`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum MoveKind {
+pub enum MotionKeyword {
     /// Joint-space move.
     Joint,
     /// Straight tool line.
@@ -173,7 +173,7 @@ pub enum MoveKind {
 #[derive(Clone, Debug, PartialEq)]
 pub struct MotionStmt {
     /// Which motion.
-    pub kind: MoveKind,
+    pub kind: MotionKeyword,
     /// The keyword's span.
     pub keyword: Span,
     /// The target (none for `home`).

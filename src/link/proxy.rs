@@ -86,7 +86,7 @@ impl Fault {
 
 /// How the proxy behaves.
 #[derive(Clone, Debug, Default, PartialEq)]
-pub struct Config {
+pub struct ProxyConfig {
     /// Pace each direction to this many bits per second (10 bits a byte, as 8N1 sends them); a
     /// frame arrives when its last byte would have. `None`: as fast as the pseudo-terminals go.
     pub baud: Option<u32>,
@@ -120,7 +120,7 @@ pub struct Proxy {
 
 impl Proxy {
     /// Opens the device at `device_path` and starts passing frames.
-    pub fn start(device_path: &str, config: Config) -> std::io::Result<Proxy> {
+    pub fn start(device_path: &str, config: ProxyConfig) -> std::io::Result<Proxy> {
         let device = Serial::open(device_path, config.baud.unwrap_or(115_200))?;
         let Pty {
             device_end: host,
@@ -174,7 +174,7 @@ struct Pass {
     way: Direction,
     from: Serial,
     to: Serial,
-    config: Arc<Config>,
+    config: Arc<ProxyConfig>,
     injected: Arc<Mutex<Vec<Injection>>>,
     stop: Arc<AtomicBool>,
 }

@@ -8,7 +8,7 @@ use crate::robot::{DOF, Robot};
 
 /// An axis a jog moves along or about.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Axis {
+pub enum JogAxis {
     /// One joint, from 0.
     Joint(usize),
     /// Along a base-frame axis (0 x, 1 y, 2 z), or the tool's own with `tool`.
@@ -27,10 +27,10 @@ pub enum Axis {
     },
 }
 
-impl Axis {
+impl JogAxis {
     /// Whether the step is an angle (joints and rotations) rather than a length.
     pub fn angular(self) -> bool {
-        !matches!(self, Axis::Along { .. })
+        !matches!(self, JogAxis::Along { .. })
     }
 }
 
@@ -50,7 +50,7 @@ pub enum Amount {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Jog {
     /// Along or about what.
-    pub axis: Axis,
+    pub axis: JogAxis,
     /// How far.
     pub amount: Amount,
 }
@@ -191,13 +191,13 @@ fn jog(rest: &[&str], robot: &Robot) -> Result<Command, String> {
                 .parse::<usize>()
                 .ok()
                 .filter(|n| (1..=DOF).contains(n));
-            Axis::Joint(n.ok_or_else(|| format!("the joints are j1 to j{DOF}"))? - 1)
+            JogAxis::Joint(n.ok_or_else(|| format!("the joints are j1 to j{DOF}"))? - 1)
         }
-        ("x" | "y" | "z", _) => Axis::Along {
+        ("x" | "y" | "z", _) => JogAxis::Along {
             axis: xyz(name),
             tool,
         },
-        ("rx" | "ry" | "rz", _) => Axis::About {
+        ("rx" | "ry" | "rz", _) => JogAxis::About {
             axis: xyz(&name[1..]),
             tool,
         },
@@ -210,7 +210,7 @@ fn jog(rest: &[&str], robot: &Robot) -> Result<Command, String> {
     };
     // A turn is a straight line in orientation, which goes the short way round: one of more
     // than half a turn would turn the other way.
-    if let (Axis::About { .. }, Amount::Exactly(v)) = (axis, amount) {
+    if let (JogAxis::About { .. }, Amount::Exactly(v)) = (axis, amount) {
         if v.abs() > std::f64::consts::PI + 1e-12 {
             return Err(format!(
                 "a turn is at most 180deg either way (it goes the short way round); turn in \
@@ -343,12 +343,12 @@ mod tests {
         let jog = |axis, amount| Some(Ok(Command::Jog(Jog { axis, amount })));
         assert_eq!(
             p("jog j1 +5"),
-            jog(Axis::Joint(0), Amount::Exactly(5f64.to_radians()))
+            jog(JogAxis::Joint(0), Amount::Exactly(5f64.to_radians()))
         );
         assert_eq!(
             p("jog x -10"),
             jog(
-                Axis::Along {
+                JogAxis::Along {
                     axis: 0,
                     tool: false
                 },
@@ -358,7 +358,7 @@ mod tests {
         assert_eq!(
             p("jog tool z 5"),
             jog(
-                Axis::Along {
+                JogAxis::Along {
                     axis: 2,
                     tool: true
                 },
@@ -368,7 +368,7 @@ mod tests {
         assert_eq!(
             p("jog z -1cm"),
             jog(
-                Axis::Along {
+                JogAxis::Along {
                     axis: 2,
                     tool: false
                 },
@@ -378,7 +378,7 @@ mod tests {
         assert_eq!(
             p("jog rz 0.5rad"),
             jog(
-                Axis::About {
+                JogAxis::About {
                     axis: 2,
                     tool: false
                 },
@@ -388,7 +388,7 @@ mod tests {
         assert_eq!(
             p("jog tool ry -"),
             jog(
-                Axis::About {
+                JogAxis::About {
                     axis: 1,
                     tool: true
                 },
@@ -398,7 +398,7 @@ mod tests {
         assert_eq!(
             p("jog y"),
             jog(
-                Axis::Along {
+                JogAxis::Along {
                     axis: 1,
                     tool: false
                 },

@@ -4,7 +4,7 @@
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
-use super::command::{Amount, Axis, Jog};
+use super::command::{Amount, Jog, JogAxis};
 use crate::lang::mission::{
     DEFAULT_LINEAR_ACCEL, DEFAULT_LINEAR_SPEED, Instruction, InstructionKind, Limits, Mission,
     Move, MoveKind, Scene, Target, Waypoint,
@@ -73,20 +73,20 @@ pub fn mission(
     };
     let pose = robot.clone().with_tool(*tool).fk(&state.joints);
     let (kind, target) = match axis {
-        Axis::Joint(j) => {
+        JogAxis::Joint(j) => {
             let mut q = state.joints;
             q[j] += by;
             (MoveKind::Joint, Target::Joints(q))
         }
-        Axis::Along { axis, tool: false } => {
+        JogAxis::Along { axis, tool: false } => {
             let d = Translation3::from(Vector3::ith(axis, by));
             (MoveKind::Linear, Target::Pose(d * pose))
         }
-        Axis::Along { axis, tool: true } => {
+        JogAxis::Along { axis, tool: true } => {
             let d = Translation3::from(Vector3::ith(axis, by));
             (MoveKind::Linear, Target::Pose(pose * d))
         }
-        Axis::About { axis, tool } => {
+        JogAxis::About { axis, tool } => {
             let turn = UnitQuaternion::from_axis_angle(&Vector3::ith_axis(axis), by);
             let rotation = if tool {
                 pose.rotation * turn
@@ -123,7 +123,7 @@ mod tests {
     use crate::robot::Joints;
     use crate::source::FileId;
 
-    fn target(axis: Axis, by: f64, tool: &Isometry3<f64>) -> (MoveKind, Target) {
+    fn target(axis: JogAxis, by: f64, tool: &Isometry3<f64>) -> (MoveKind, Target) {
         let robot = Robot::zju1();
         let q = Joints::from([0.3, -0.4, 1.2, 0.2, 1.0, -0.5]);
         let state = ArmState::new(&Scene::default(), q);
@@ -152,7 +152,7 @@ mod tests {
         let q = Joints::from([0.3, -0.4, 1.2, 0.2, 1.0, -0.5]);
         let tool = Isometry3::translation(0.0, 0.0, 40.0);
         let start = robot.clone().with_tool(tool).fk(&q);
-        let (kind, Target::Joints(to)) = target(Axis::Joint(2), 0.1, &tool) else {
+        let (kind, Target::Joints(to)) = target(JogAxis::Joint(2), 0.1, &tool) else {
             panic!("a joint jog goes to joints");
         };
         assert_eq!(kind, MoveKind::Joint);
@@ -162,7 +162,7 @@ mod tests {
             other => panic!("a Cartesian jog is a line to a pose: {other:?}"),
         };
         let along_z = pose(
-            Axis::Along {
+            JogAxis::Along {
                 axis: 2,
                 tool: false,
             },
@@ -173,7 +173,7 @@ mod tests {
         assert!(along_z.rotation.angle_to(&start.rotation) < 1e-12);
         // Along the tool's own z: 7 mm along the third column of its rotation.
         let tool_z = pose(
-            Axis::Along {
+            JogAxis::Along {
                 axis: 2,
                 tool: true,
             },
@@ -184,7 +184,7 @@ mod tests {
         // Turns keep the tool point where it is.
         for tool_frame in [false, true] {
             let turned = pose(
-                Axis::About {
+                JogAxis::About {
                     axis: 0,
                     tool: tool_frame,
                 },
@@ -217,7 +217,7 @@ mod tests {
         for (back, sign) in [(false, 1.0), (true, -1.0)] {
             let m = mission(
                 Jog {
-                    axis: Axis::Joint(0),
+                    axis: JogAxis::Joint(0),
                     amount: Amount::Step { back },
                 },
                 &settings,

@@ -232,7 +232,7 @@ impl<'a> Repl<'a> {
                 let start = self.state.clone();
                 let (_, singular) = self.robot.branch_of(&self.state.joints);
                 let done = self.perform_in_session(&mission, &start);
-                let cartesian = !matches!(jog.axis, command::Axis::Joint(_));
+                let cartesian = !matches!(jog.axis, command::JogAxis::Joint(_));
                 let unmoved = self.state.joints == start.joints;
                 if done == Done::Failed && cartesian && unmoved && singular.any() {
                     say(
@@ -447,6 +447,7 @@ impl<'a> Repl<'a> {
                     let reached = setpoints.logs.iter().skip(logged);
                     for (index, text) in reached.take_while(|(i, _)| *i <= last.index) {
                         let t = setpoints.time(*index).as_secs_f64();
+                        let text = crate::diagnostic::printable(text);
                         bar.line(format!("log at t = {t:.2} s: {text}"));
                         logged += 1;
                     }

@@ -5,7 +5,7 @@ use nalgebra::{Translation3, Vector3};
 use crate::lang::mission::{Block, SCENE_EXTENT_MM};
 use crate::source::Span;
 
-use super::scope::{Item, Wanted};
+use super::scope::{Item, NameKind};
 use super::{Ctx, Elaborator, Reported};
 use crate::diagnostic::short;
 use crate::diagnostic::{Code, Diagnostic};
@@ -144,9 +144,9 @@ impl Elaborator<'_> {
         let mut args = Vec::with_capacity(call.args.len());
         // `top` takes a block: a misspelt name there is matched against the blocks.
         let wanted = if builtin == Builtin::Top {
-            Wanted::Block
+            NameKind::Block
         } else {
-            Wanted::Value
+            NameKind::Value
         };
         for a in &call.args {
             args.push((self.eval_wanting(a, wanted, ctx)?, a.span));
@@ -327,7 +327,7 @@ impl Elaborator<'_> {
             }
             None => {
                 let names: Vec<&str> = names().collect();
-                self.unknown_name(&ctx.env, name, Wanted::Function, &names)
+                self.unknown_name(&ctx.env, name, NameKind::Function, &names)
             }
         }
     }

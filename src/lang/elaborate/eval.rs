@@ -1,6 +1,6 @@
 //! Expressions: evaluation with dimension checking, and the conversions slots need.
 
-use super::scope::{Item, Wanted};
+use super::scope::{Item, NameKind};
 use super::{Ctx, Elaborator, Reported};
 use crate::diagnostic::short;
 use crate::diagnostic::{Code, Diagnostic};
@@ -36,7 +36,7 @@ impl Elaborator<'_> {
                     ));
                     Err(self.report_in(ctx, d))
                 }
-                None => Err(self.unknown_name(&ctx.env, name, Wanted::Value, &[])),
+                None => Err(self.unknown_name(&ctx.env, name, NameKind::Value, &[])),
             },
             ExprKind::Neg(inner) => {
                 let v = self.eval(inner, ctx)?;
@@ -163,11 +163,11 @@ impl Elaborator<'_> {
     pub(super) fn eval_wanting(
         &mut self,
         e: &Expr,
-        wanted: Wanted,
+        wanted: NameKind,
         ctx: &Ctx,
     ) -> Result<Value, Reported> {
         if let ExprKind::Name(name) = &e.kind {
-            if wanted != Wanted::Value && self.lookup(&ctx.env, &name.name).is_none() {
+            if wanted != NameKind::Value && self.lookup(&ctx.env, &name.name).is_none() {
                 let blocks: Vec<String> = self
                     .mission
                     .scene
@@ -254,9 +254,23 @@ impl Elaborator<'_> {
         } else {
             Code::Type
         };
-        let d = Diagnostic::error(code, span, format!("expected {wanted}, found {}", v.kind()))
-            .label(format!("this is {v}"))
-            .help(kind_help(wanted));
+        let d = Diagnostic::error(code, span, format!("expected {wanted}, found {}", v.kind()));
+        let d = match v {
+            // A block by its name, and the pose on it that was likely meant.
+            Value::Block(b) => {
+                let name = (self.mission.scene.blocks.get(b.0)).map_or("?", |b| b.name.as_str());
+                let help = if wanted.contains("pose") {
+                    format!(
+                        "a block is not a pose: `top({name})` is the cup on its top face, \
+                         `above(top({name}), 50mm)` 50 mm above it"
+                    )
+                } else {
+                    kind_help(wanted)
+                };
+                d.label(format!("this is block `{name}`")).help(help)
+            }
+            _ => d.label(format!("this is {v}")).help(kind_help(wanted)),
+        };
         self.report_in(ctx, d)
     }
 

@@ -36,12 +36,20 @@ pub fn builtin_names() -> impl Iterator<Item = &'static str> {
     builtins::names()
 }
 
+/// Most motions a mission may have: each is planned and checked densely, about 50 us of
+/// work at the least, so that no accepted mission takes the check past about 10 s.
+pub const MAX_MOTIONS: usize = 100_000;
+
 /// Largest mission elaboration will expand (instructions), against runaway loops.
 pub const MAX_INSTRUCTIONS: usize = 500_000;
 
 /// How deeply imports may nest: a file imported by a file imported by ... this many deep (each
 /// level is a recursion of the elaborator).
 pub const MAX_IMPORT_DEPTH: usize = 64;
+
+/// Most source text a mission may have, in all its files (bytes): 2 MiB, some 250,000 lines.
+/// The parse holds a whole file's tree at once; past this it would need more than a gigabyte.
+pub const MAX_SOURCE_BYTES: usize = 2 * 1024 * 1024;
 
 /// Most statements elaboration will run (loops that emit nothing count too).
 pub const MAX_WORK: usize = 5_000_000;
@@ -221,6 +229,9 @@ struct Elaborator<'a> {
     modules: Vec<Frame>,
     /// Per file: names whose binding statement had a syntax error.
     poisoned: Vec<HashSet<String>>,
+    /// Files with a syntax error: a statement left out may have used any name, so none of
+    /// theirs is called unused.
+    broken: HashSet<FileId>,
     /// Per file: names bound at its top level anywhere in it, for "bound later" help.
     top_level_bindings: Vec<Vec<(String, Span)>>,
     /// Names used before their `let`, per file: the later binding counts as used.
@@ -233,6 +244,10 @@ struct Elaborator<'a> {
     mission: Mission,
     /// The mission hit [`MAX_INSTRUCTIONS`]; nothing more is expanded.
     too_large: bool,
+    /// Source bytes read so far, against [`MAX_SOURCE_BYTES`].
+    source_bytes: usize,
+    /// Motions emitted so far, against [`MAX_MOTIONS`].
+    motions: usize,
     /// The last motion emitted flies through its target (the `fly` keyword): until the next
     /// motion, only suction and log may happen.
     fly_pending: Option<Span>,
@@ -251,6 +266,7 @@ impl<'a> Elaborator<'a> {
             diagnostics: Diagnostics::new(),
             modules: Vec::new(),
             poisoned: Vec::new(),
+            broken: HashSet::new(),
             top_level_bindings: Vec::new(),
             early_uses: HashSet::new(),
             procs: Vec::new(),
@@ -258,6 +274,8 @@ impl<'a> Elaborator<'a> {
             identities: HashMap::new(),
             mission: Mission::default(),
             too_large: false,
+            source_bytes: 0,
+            motions: 0,
             fly_pending: None,
             work: 0,
             session: false,
@@ -290,7 +308,15 @@ impl<'a> Elaborator<'a> {
 
     fn elaborate_file(&mut self, file: FileId, mode: Mode) {
         let text = std::sync::Arc::clone(&self.sources.file(file).text);
+        self.source_bytes += text.len();
+        if self.source_bytes > MAX_SOURCE_BYTES {
+            self.too_long(file, text.len());
+            return;
+        }
         let parsed = syntax::parse_file(file, &text);
+        if !parsed.errors.is_empty() {
+            self.broken.insert(file);
+        }
         self.diagnostics.extend_from(parsed.errors);
         self.poisoned[file.0 as usize].extend(parsed.poisoned);
         self.top_level_bindings[file.0 as usize] = statements::top_level_names(&parsed.file);
@@ -531,6 +557,52 @@ impl<'a> Elaborator<'a> {
         }
     }
 
+    /// The error for a file that takes the mission's source past [`MAX_SOURCE_BYTES`]; the
+    /// file is not parsed.
+    fn too_long(&mut self, file: FileId, bytes: usize) {
+        let name = self.sources.file(file).name();
+        let mb = |b: usize| b as f64 / (1024.0 * 1024.0);
+        let whole = bytes == self.source_bytes;
+        let message = if whole {
+            format!(
+                "`{name}` is {:.1} MB of text, past the {:.0} MB a mission may have",
+                mb(bytes),
+                mb(MAX_SOURCE_BYTES)
+            )
+        } else {
+            format!(
+                "with `{name}` ({:.1} MB), the mission's files hold {:.1} MB of text, past the \
+                 {:.0} MB a mission may have",
+                mb(bytes),
+                mb(self.source_bytes),
+                mb(MAX_SOURCE_BYTES)
+            )
+        };
+        let d = Diagnostic::error(Code::TooLarge, Span::new(file, 0, 0), message)
+            .label("not read past here")
+            .help(
+                "a script this long is likely generated: write what repeats as a `repeat` or \
+                 `for` loop over a procedure, or split the task into several missions",
+            );
+        self.report(d);
+    }
+
+    /// The error for the motion past [`MAX_MOTIONS`]; the mission grows no further.
+    fn too_many_motions(&mut self, span: Span) {
+        self.too_large = true;
+        let d = Diagnostic::error(
+            Code::TooLarge,
+            span,
+            format!("the mission grows past {MAX_MOTIONS} motions here"),
+        )
+        .label("one motion too many")
+        .help(
+            "check the loop counts (armscript plans and checks every motion before the arm \
+             moves), or split the task into several missions",
+        );
+        self.report(d);
+    }
+
     /// Whether the mission may still grow; reports the limit once, at `span`.
     fn room_left(&mut self, span: Span) -> bool {
         if self.too_large {
@@ -544,7 +616,10 @@ impl<'a> Elaborator<'a> {
                 format!("the mission grows past {MAX_INSTRUCTIONS} instructions here"),
             )
             .label("expanded too many times")
-            .help("check the loop counts; armscript expands every loop before the arm moves");
+            .help(
+                "check the loop counts (armscript expands every loop before the arm moves), or \
+                 split the task into several missions",
+            );
             self.report(d);
             return false;
         }

@@ -19,8 +19,8 @@ enum Rate {
 impl Elaborator<'_> {
     pub(super) fn motion(&mut self, m: &ast::MotionStmt, span: Span, ctx: &Ctx) {
         let kind = match m.kind {
-            ast::MoveKind::Linear => MoveKind::Linear,
-            ast::MoveKind::Joint | ast::MoveKind::Home => MoveKind::Joint,
+            ast::MotionKeyword::Linear => MoveKind::Linear,
+            ast::MotionKeyword::Joint | ast::MotionKeyword::Home => MoveKind::Joint,
         };
         let target = match &m.target {
             Some(e) => match self.target(e, ctx) {
@@ -89,15 +89,15 @@ impl Elaborator<'_> {
 
     fn option(
         &mut self,
-        kind: ast::MoveKind,
+        kind: ast::MotionKeyword,
         option: &MotionOption,
         mv: &mut Move,
         ctx: &Ctx,
     ) -> Result<(), Reported> {
         let statement = match kind {
-            ast::MoveKind::Joint => "moveJ",
-            ast::MoveKind::Linear => "moveL",
-            ast::MoveKind::Home => "home",
+            ast::MotionKeyword::Joint => "moveJ",
+            ast::MotionKeyword::Linear => "moveL",
+            ast::MotionKeyword::Home => "home",
         };
         let not_for = |this: &mut Self, why: &str| {
             let d = Diagnostic::error(
@@ -114,13 +114,13 @@ impl Elaborator<'_> {
         };
         match &option.kind {
             OptionKind::Via(points) => {
-                if kind == ast::MoveKind::Linear {
+                if kind == ast::MotionKeyword::Linear {
                     return not_for(
                         self,
                         "a line goes straight to its target; pass points with `moveJ T via P1, P2`",
                     );
                 }
-                if kind == ast::MoveKind::Home {
+                if kind == ast::MotionKeyword::Home {
                     return not_for(
                         self,
                         "write `moveJ j(0, 0, 0, 0, 0, 0) via ...` to reach the zero position \
@@ -145,8 +145,8 @@ impl Elaborator<'_> {
                 mv.duration = Some((d, e.span));
             }
             OptionKind::Conf(labels) => {
-                if kind != ast::MoveKind::Joint {
-                    let why = if kind == ast::MoveKind::Linear {
+                if kind != ast::MotionKeyword::Joint {
+                    let why = if kind == ast::MotionKeyword::Linear {
                         "a line stays on the branch it starts on; choose the branch with the \
                          `moveJ` before it"
                     } else {
@@ -166,13 +166,13 @@ impl Elaborator<'_> {
     /// or the script's linear setting (lines); a quantity replaces it.
     fn rate_option(
         &mut self,
-        kind: ast::MoveKind,
+        kind: ast::MotionKeyword,
         e: &Expr,
         speed: bool,
         limits: &mut Limits,
         ctx: &Ctx,
     ) -> Result<(), Reported> {
-        let linear = kind == ast::MoveKind::Linear;
+        let linear = kind == ast::MotionKeyword::Linear;
         let (dim, example) = match (linear, speed) {
             (true, true) => (Dim::LINEAR_SPEED, "`50%` or `60mm/s`"),
             (false, true) => (Dim::ANGULAR_SPEED, "`50%` or `60deg/s`"),

@@ -1,6 +1,6 @@
 //! Scene declarations: table, obstacles, blocks, expectations.
 
-use super::scope::{Item, Wanted};
+use super::scope::{Item, NameKind};
 use super::{Ctx, Elaborator};
 use crate::diagnostic::{Code, Diagnostic};
 use crate::lang::ast::{ExpectPlace, Expr, Ident, Triple};
@@ -275,7 +275,7 @@ impl Elaborator<'_> {
             }
             None => {
                 let extra: Vec<&str> = blocks.iter().map(String::as_str).collect();
-                self.unknown_name(&ctx.env, name, Wanted::Block, &extra);
+                self.unknown_name(&ctx.env, name, NameKind::Block, &extra);
                 Err(())
             }
         }

@@ -45,7 +45,7 @@ pub(super) struct BindingInfo {
 
 /// What kind of name a place wants, so that "did you mean" offers a name that fits there.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(super) enum Wanted {
+pub(super) enum NameKind {
     /// A value: a `let`, a parameter, a block, a loop variable.
     Value,
     /// A procedure, called on a line of its own.
@@ -172,7 +172,7 @@ impl Elaborator<'_> {
         &mut self,
         env: &Env,
         name: &Ident,
-        wanted: Wanted,
+        wanted: NameKind,
         extra: &[&str],
     ) -> Reported {
         if self.poisoned[env.file.0 as usize].contains(&name.name) {
@@ -229,7 +229,7 @@ impl Elaborator<'_> {
 
     /// The visible name (or extra candidate) closest to `name`: first among the names of the
     /// kind the place wants (innermost scope first), then among all.
-    fn suggest(&self, env: &Env, name: &str, wanted: Wanted, extra: &[&str]) -> Option<String> {
+    fn suggest(&self, env: &Env, name: &str, wanted: NameKind, extra: &[&str]) -> Option<String> {
         let frames = env
             .locals
             .iter()
@@ -243,10 +243,10 @@ impl Elaborator<'_> {
             visible.extend(names);
         }
         let fits = |item: &Item| match wanted {
-            Wanted::Value => matches!(item, Item::Value(_)),
-            Wanted::Procedure => matches!(item, Item::Proc(_)),
-            Wanted::Function => false,
-            Wanted::Block => matches!(item, Item::Value(Value::Block(_))),
+            NameKind::Value => matches!(item, Item::Value(_)),
+            NameKind::Procedure => matches!(item, Item::Proc(_)),
+            NameKind::Function => false,
+            NameKind::Block => matches!(item, Item::Value(Value::Block(_))),
         };
         let of_kind = visible
             .iter()
@@ -263,7 +263,7 @@ impl Elaborator<'_> {
         let mut infos: Vec<&Rc<BindingInfo>> = frame.values().map(|e| &e.info).collect();
         infos.sort_by_key(|i| (i.span.file, i.span.start));
         for info in infos {
-            if info.warn_unused && !info.used.get() {
+            if info.warn_unused && !info.used.get() && !self.broken.contains(&info.span.file) {
                 let d = Diagnostic::warning(
                     Code::Unused,
                     info.span,
@@ -294,6 +294,15 @@ fn per_time_word(before: &str, word: &str) -> Option<String> {
         (&["min", "mins", "minute", "minutes"], 60.0, PER_SECOND),
         (&["h", "hr", "hrs", "hour", "hours"], 3600.0, PER_SECOND),
     ];
+    if word == "s" {
+        // `500mm/s/s`: an acceleration written as a speed per second.
+        let before = before.trim_end().strip_suffix('/')?.trim_end();
+        let literal = before
+            .rsplit(|c: char| c.is_whitespace() || c == '(' || c == ',')
+            .next()?;
+        let speed = literal.strip_suffix("/s")?;
+        return Some(format!("an acceleration is written `{speed}/s^2`"));
+    }
     let (seconds, what) = WORDS
         .iter()
         .find(|(words, ..)| words.contains(&word.to_ascii_lowercase().as_str()))

@@ -2,8 +2,8 @@
 
 use std::rc::Rc;
 
-use super::scope::{Frame, Item, Wanted};
-use super::{Ctx, Elaborator, Mode, ProcDef, ProcId};
+use super::scope::{Frame, Item, NameKind};
+use super::{Ctx, Elaborator, MAX_MOTIONS, Mode, ProcDef, ProcId};
 use crate::diagnostic::short;
 use crate::diagnostic::{Code, Diagnostic, Site};
 use crate::lang::ast::{Body, Call, Expr, File, Ident, Stmt, StmtKind};
@@ -241,6 +241,13 @@ impl Elaborator<'_> {
         if ctx.dry || !self.room_left(span) {
             return;
         }
+        if matches!(kind, InstructionKind::Move(_)) {
+            self.motions += 1;
+            if self.motions > MAX_MOTIONS {
+                self.too_many_motions(span);
+                return;
+            }
+        }
         self.mission.instructions.push(Instruction {
             kind,
             span,
@@ -306,7 +313,7 @@ impl Elaborator<'_> {
                 self.report_in(ctx, d);
             }
             None => {
-                let _ = self.unknown_name(&ctx.env, &call.name, Wanted::Procedure, &[]);
+                let _ = self.unknown_name(&ctx.env, &call.name, NameKind::Procedure, &[]);
             }
         }
     }

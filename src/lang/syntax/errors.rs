@@ -329,10 +329,23 @@ fn unclosed_paren(line: &str) -> Option<usize> {
 
 /// `2sec`: the unit does not exist; suggest the one meant.
 fn unknown_unit(span: Span, found: &str) -> Diagnostic {
-    if found.eq_ignore_ascii_case("min") || found.starts_with("min") {
-        return Diagnostic::error(Code::Syntax, span, format!("unknown unit `{found}`"))
+    let lower = found.to_ascii_lowercase();
+    let not_a_unit = |help: &str| {
+        Diagnostic::error(Code::Syntax, span, format!("unknown unit `{found}`"))
             .label("not a unit")
-            .help("minutes are not a unit; write seconds, e.g. `120s`");
+            .help(help.to_string())
+    };
+    if lower.starts_with("min") {
+        return not_a_unit("minutes are not a unit; write seconds, e.g. `120s`");
+    }
+    if matches!(lower.as_str(), "h" | "hr" | "hrs" | "hour" | "hours") {
+        return not_a_unit("hours are not a unit; write seconds, e.g. `3600s` for an hour");
+    }
+    if matches!(
+        found,
+        "um" | "µm" | "μm" | "micron" | "microns" | "micrometer" | "micrometre"
+    ) {
+        return not_a_unit("micrometres are not a unit; write mm, e.g. `0.005mm` for 5 µm");
     }
     if found.ends_with("/s^3") && !found.starts_with("deg") && !found.starts_with("rad") {
         return Diagnostic::error(Code::Syntax, span, format!("unknown unit `{found}`"))
@@ -385,6 +398,11 @@ fn meant_unit(found: &str) -> Option<String> {
     // `mm/sec`, `deg/secs^2`: each part on its own.
     if let Some((top, bottom)) = found.split_once('/') {
         let (per, power) = bottom.split_once('^').map_or((bottom, ""), |(b, p)| (b, p));
+        // `mm/s2`, `deg/s3`: the power without its `^`.
+        let (per, power) = match per.strip_suffix(['2', '3']) {
+            Some(base) if power.is_empty() && !base.is_empty() => (base, &per[base.len()..]),
+            _ => (per, power),
+        };
         let tops = ["mm", "cm", "m", "deg", "rad"];
         let top = if tops.contains(&top) {
             top
@@ -406,12 +424,32 @@ fn meant_unit(found: &str) -> Option<String> {
             return Some(unit);
         }
     }
-    closest(found, symbols.iter().copied())
+    closest_same_length(found, &symbols)
         .or_else(|| {
             let spelled = closest(found, ALIASES.iter().map(|(a, _)| *a))?;
             alias(spelled)
         })
         .map(str::to_string)
+}
+
+/// The unit nearest `found`, preferring among the nearest one of the same length: `mn` is
+/// `mm` (one key off), not `m`, which is a thousand times more.
+fn closest_same_length<'a>(found: &str, symbols: &[&'a str]) -> Option<&'a str> {
+    let best = closest(found, symbols.iter().copied())?;
+    // `ss` is `s` with a key pressed twice.
+    let mut once: Vec<char> = found.chars().collect();
+    once.dedup();
+    if once.iter().collect::<String>() == best {
+        return Some(best);
+    }
+    let d = crate::lang::suggest::distance(found, best);
+    let length = found.chars().count();
+    let same = symbols
+        .iter()
+        .copied()
+        .filter(|s| *s != found && s.chars().count() == length)
+        .find(|s| crate::lang::suggest::distance(found, s) == d);
+    Some(same.unwrap_or(best))
 }
 
 /// Mistakes common enough to deserve their own words.
@@ -606,7 +644,19 @@ fn trailing_number(text: &str) -> Option<&str> {
         .find(|&(_, c)| !(c.is_ascii_digit() || c == '.'))
         .map_or(0, |(i, c)| i + c.len_utf8());
     let number = &text[start..];
-    (!number.is_empty() && number.starts_with(|c: char| c.is_ascii_digit())).then_some(number)
+    if number.is_empty() || !number.starts_with(|c: char| c.is_ascii_digit()) {
+        return None;
+    }
+    match text[..start].chars().next_back() {
+        // `1e5`: the mantissa is part of the number.
+        Some('e' | 'E') if trailing_number(&text[..start - 1]).is_some() => {
+            let mantissa = trailing_number(&text[..start - 1]).unwrap_or("");
+            Some(&text[start - 1 - mantissa.len()..])
+        }
+        // `b1`, `p_2`: the end of a name, not a number.
+        Some(c) if c.is_alphanumeric() || c == '_' => None,
+        _ => Some(number),
+    }
 }
 
 /// When the parse failed right after the first word of a line, and that word is not a keyword

@@ -9,8 +9,8 @@ use super::parser::Rule;
 use super::syntax_error;
 use crate::diagnostic::{Code, Diagnostic};
 use crate::lang::ast::{
-    Axis, BinOp, Body, Call, ExpectPlace, Expr, ExprKind, File, Ident, MotionOption, MotionStmt,
-    MoveKind, OptionKind, Setting, Stmt, StmtKind, Triple,
+    Axis, BinOp, Body, Call, ExpectPlace, Expr, ExprKind, File, Ident, MotionKeyword, MotionOption,
+    MotionStmt, OptionKind, Setting, Stmt, StmtKind, Triple,
 };
 use crate::lang::units::Unit;
 use crate::source::{FileId, Span};
@@ -254,8 +254,8 @@ impl Lower {
         let mut inner = pair.into_inner();
         let kind_pair = self.next(&mut inner, span)?;
         let kind = match kind_pair.as_str() {
-            "moveJ" => MoveKind::Joint,
-            "moveL" => MoveKind::Linear,
+            "moveJ" => MotionKeyword::Joint,
+            "moveL" => MotionKeyword::Linear,
             _ => return Err(internal(span)),
         };
         let keyword = self.span(&kind_pair);
@@ -278,7 +278,7 @@ impl Lower {
             .map(|p| self.lower_option(p))
             .collect::<Result<Vec<_>>>()?;
         Ok(MotionStmt {
-            kind: MoveKind::Home,
+            kind: MotionKeyword::Home,
             keyword,
             target: None,
             options,
