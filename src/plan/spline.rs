@@ -6,8 +6,7 @@
 //! spline's; the first and last also meet the end accelerations (0 from rest, or what a line
 //! needs when the spline flies into it), which a cubic cannot.
 //!
-//! [`time`] finds the shortest knot times, as one factor on a first guess, for which every
-//! joint stays within its velocity, acceleration and jerk limits.
+//! The planner's joint runs (`joint_run.rs`) choose the knot times.
 
 use super::scurve::ProfileLimits;
 use crate::robot::{DOF, Joints};
@@ -253,9 +252,6 @@ fn quintic((p0, v0, a0): (f64, f64, f64), (p1, v1, a1): (f64, f64, f64), h: f64)
 /// them by less than this.
 pub const LIMIT_USE: f64 = 0.995;
 
-/// Samples per piece when timing a spline.
-const TIMING_SAMPLES: usize = 64;
-
 /// A first guess of the time between two points: what the slowest joint would need alone.
 pub fn guess_duration(from: &Joints, to: &Joints, limits: &[ProfileLimits; DOF]) -> f64 {
     let mut t: f64 = 0.0;
@@ -267,52 +263,6 @@ pub fn guess_duration(from: &Joints, to: &Joints, limits: &[ProfileLimits; DOF])
             .max(2.0 * (d / l.j).cbrt());
     }
     t.max(0.05)
-}
-
-/// The spline through `points` with knot times `scale * guesses`, for the smallest `scale`
-/// that keeps every joint within `limits` (at [`LIMIT_USE`]). `None` if no scale does (end
-/// velocities beyond the limits).
-pub fn time(
-    points: &[Joints],
-    guesses: &[f64],
-    start: &Boundary,
-    end: &Boundary,
-    limits: &[ProfileLimits; DOF],
-) -> Option<(Spline, f64)> {
-    let build = |scale: f64| {
-        let durations: Vec<f64> = guesses.iter().map(|g| g * scale).collect();
-        Spline::through(points, &durations, start, end)
-    };
-    let fits = |scale: f64| build(scale).peak_ratio(limits, TIMING_SAMPLES) <= LIMIT_USE;
-    let (mut low, mut high) = (1.0, 1.0);
-    if fits(1.0) {
-        while fits(low * 0.7) {
-            low *= 0.7;
-            if low < 1e-6 {
-                return Some((build(low), low));
-            }
-        }
-        low *= 0.7;
-    } else {
-        let mut tries = 0;
-        while !fits(high) {
-            high *= 1.5;
-            tries += 1;
-            if tries > 60 {
-                return None;
-            }
-        }
-        low = high / 1.5;
-    }
-    for _ in 0..40 {
-        let mid = 0.5 * (low + high);
-        if fits(mid) {
-            high = mid;
-        } else {
-            low = mid;
-        }
-    }
-    Some((build(high), high))
 }
 
 #[cfg(test)]
@@ -350,37 +300,5 @@ mod tests {
         assert!(spline.sample(0.0).qdd.amax() < 1e-12);
         let end = spline.sample(spline.duration());
         assert!(end.qd.amax() < 1e-12 && end.qdd.amax() < 1e-12);
-    }
-
-    #[test]
-    fn timing_finds_the_shortest_feasible_scale() {
-        let limits = [ProfileLimits {
-            v: 1.0,
-            a: 3.0,
-            j: 30.0,
-        }; DOF];
-        let points = [
-            Joints::zeros(),
-            j([1.0, 0.5, 0.0, 0.0, 0.0, 0.0]),
-            j([2.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
-        ];
-        let guesses: Vec<f64> = points
-            .windows(2)
-            .map(|w| guess_duration(&w[0], &w[1], &limits))
-            .collect();
-        let (spline, scale) = time(
-            &points,
-            &guesses,
-            &Boundary::rest(),
-            &Boundary::rest(),
-            &limits,
-        )
-        .expect("feasible");
-        let ratio = spline.peak_ratio(&limits, 256);
-        assert!(ratio <= 1.0, "{ratio}");
-        // A little faster is not feasible.
-        let faster: Vec<f64> = guesses.iter().map(|g| g * scale * 0.97).collect();
-        let tight = Spline::through(&points, &faster, &Boundary::rest(), &Boundary::rest());
-        assert!(tight.peak_ratio(&limits, 256) > LIMIT_USE);
     }
 }

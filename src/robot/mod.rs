@@ -7,7 +7,8 @@
 //! - Where the tool can be with one orientation, and the reachable pose nearest a target:
 //!   [`Robot::reach_at`], [`Robot::reach_grid`], [`Robot::nearest_reachable`] (`reach.rs`).
 //! - Differential kinematics: [`Robot::jacobian`], [`Robot::singularity_measure`],
-//!   [`Robot::joint_velocities`].
+//!   [`Robot::joint_velocities`]; which singularity a state is nearest,
+//!   [`Robot::nearest_singularity`] (`singularity.rs`).
 //!
 //! Everything here is pure: no I/O, no clocks, no allocation in the hot paths.
 
@@ -17,6 +18,7 @@ mod ik;
 mod jacobian;
 mod model;
 mod reach;
+mod singularity;
 mod zju1;
 
 pub use branch::{Branch, Elbow, Shoulder, Singularities, Wrist};
@@ -31,3 +33,4 @@ pub use model::{
     MAX_FULL_TURN_JOINTS, Robot, RobotError, SuctionCup,
 };
 pub use reach::{GridPlane, Nearest, Reach, ReachBall, Wanted};
+pub use singularity::{Singularity, SingularityDistances};
