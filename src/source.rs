@@ -337,7 +337,10 @@ mod tests {
     fn an_id_the_map_never_gave_reads_an_empty_file_not_a_panic() {
         let empty = SourceMap::new();
         assert_eq!(empty.file(FileId(3)).text.as_ref(), "");
-        assert_eq!(empty.location(Span::new(FileId(0), 5, 9)).to_string(), ":1:1");
+        assert_eq!(
+            empty.location(Span::new(FileId(0), 5, 9)).to_string(),
+            ":1:1"
+        );
         let mut map = SourceMap::new();
         let id = map.add("a.arm", "wait 1s");
         assert_eq!(map.file(FileId(id.0 + 7)).text.as_ref(), "wait 1s");
