@@ -20,6 +20,7 @@ pub mod robot;
 pub mod sim;
 pub mod state;
 pub mod verify;
+pub mod view;
 pub mod world;
 
 /// The serial protocol (the `armscript-protocol` crate): messages, framing, integrity.

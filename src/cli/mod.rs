@@ -14,6 +14,7 @@ mod repl;
 mod run;
 mod samples;
 mod sim;
+mod view;
 
 use std::process::ExitCode;
 

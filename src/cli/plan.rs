@@ -38,6 +38,11 @@ pub(crate) struct PlanArgs {
     /// Draw joint positions, velocities and accelerations with their limits to this SVG file.
     #[arg(long, value_name = "OUT.svg")]
     plot: Option<PathBuf>,
+    /// Write a 3D view of the plan to this HTML file: the arm, the scene and the blocks moving
+    /// along the trajectory, with the findings of the check; one page that any browser opens
+    /// offline.
+    #[arg(long, value_name = "OUT.html")]
+    view: Option<PathBuf>,
     /// The joint state the mission starts from (default: the zero position), in degrees,
     /// e.g. "j(0, 30, 60, 0, -30, 0)".
     #[arg(long, value_name = "JOINTS", allow_hyphen_values = true)]
@@ -69,13 +74,25 @@ pub(crate) fn run(args: &PlanArgs) -> Result<(), Failure> {
             return Err(Failure::Usage);
         }
     }
-    if let (Some(csv), Some(plot)) = (&args.csv, &args.plot) {
-        if csv == plot {
-            eprintln!(
-                "error: --csv and --plot both name {}; give them different files",
-                csv.display()
-            );
-            return Err(Failure::Usage);
+    if let Some(path) = &args.view {
+        super::view::check_name(path)?;
+    }
+    let outputs = [
+        ("--csv", &args.csv),
+        ("--plot", &args.plot),
+        ("--view", &args.view),
+    ];
+    for (k, (one, a)) in outputs.iter().enumerate() {
+        for (other, b) in &outputs[k + 1..] {
+            if let (Some(a), Some(b)) = (a, b) {
+                if a == b {
+                    eprintln!(
+                        "error: {one} and {other} both name {}; give them different files",
+                        a.display()
+                    );
+                    return Err(Failure::Usage);
+                }
+            }
         }
     }
     let result = match check_file(&args.file, &robot, &start) {
@@ -117,9 +134,13 @@ pub(crate) fn run(args: &PlanArgs) -> Result<(), Failure> {
             let written = super::plot::write_svg(path, trajectory, &result, &robot);
             written.map_err(|e| output_error(path, &e))?;
         }
+        if let Some(path) = &args.view {
+            let page = super::view::of_plan(&result, trajectory, &robot, &start);
+            super::view::write(path, &page)?;
+        }
     } else {
         // Say so: a file left from an earlier run must not pass for this one's.
-        for path in args.csv.iter().chain(&args.plot) {
+        for path in args.csv.iter().chain(&args.plot).chain(&args.view) {
             eprintln!(
                 "note: {} not written: the script has errors before a trajectory exists",
                 path.display()

@@ -69,6 +69,10 @@ pub(crate) struct RunArgs {
     /// Write, per period: t, commanded and measured joints (deg), suction, script line (CSV).
     #[arg(long, value_name = "OUT.csv")]
     log: Option<PathBuf>,
+    /// Write a 3D view of the run, as the arm measured it, to this HTML file: the arm, the
+    /// scene and the blocks moving; one page that any browser opens offline.
+    #[arg(long, value_name = "OUT.html")]
+    view: Option<PathBuf>,
     #[command(flatten)]
     output: OutputFormat,
     /// Stop when a joint is further than this from where it was sent, deg.
@@ -112,6 +116,16 @@ fn ms(d: Duration) -> String {
 
 pub(crate) fn run(args: &RunArgs) -> Result<(), Failure> {
     let robot = Robot::zju1();
+    if let Some(path) = &args.view {
+        super::view::check_name(path)?;
+        if args.log.as_ref() == Some(path) {
+            eprintln!(
+                "error: --log and --view both name {}; give them different files",
+                path.display()
+            );
+            return Err(Failure::Usage);
+        }
+    }
     let loaded = crate::lang::load(&args.file, &super::FsLoader, &robot)
         .map_err(|e| super::unreadable(&args.file, &e))?;
     let zero = ArmState::new(&loaded.mission.scene, Joints::zeros());
@@ -121,6 +135,7 @@ pub(crate) fn run(args: &RunArgs) -> Result<(), Failure> {
         loaded: &loaded,
         logged: Cell::new(0),
         log: RefCell::new(None),
+        view: RefCell::new(None),
         place: RefCell::new(String::new()),
     };
     if !checked.ok() {
@@ -128,8 +143,10 @@ pub(crate) fn run(args: &RunArgs) -> Result<(), Failure> {
         report.refused(None, &checked)?;
         return Err(Failure::Negative);
     }
-    // The log opens before anything moves: one that cannot be written stops the run here.
+    // The log and the view open before anything moves: one that cannot be written stops the
+    // run here.
     report.open_log()?;
+    report.open_view()?;
     if !args.output.json() {
         print(&report.check_summary(&checked))?;
     }
@@ -142,6 +159,7 @@ pub(crate) fn run(args: &RunArgs) -> Result<(), Failure> {
         Ok(link) => link,
         Err((what, why)) => {
             report.end_log(None);
+            report.end_view(None, &robot);
             report.failed_json(&format!("cannot open {what}: {why}"), &checked)?;
             eprintln!("error: cannot open {what}: {why}");
             if args.port.is_some() {
@@ -187,7 +205,7 @@ pub(crate) fn run(args: &RunArgs) -> Result<(), Failure> {
     bar.finish();
     drop(port);
     drop(simulator);
-    report.end(outcome, &checked)
+    report.end(outcome, &checked, &robot)
 }
 
 /// The port to the arm, or to the built-in simulator started on a pseudo-terminal of its own
@@ -223,6 +241,8 @@ struct Report<'a> {
     logged: Cell<usize>,
     /// The `--log` file, open from before the run.
     log: RefCell<Option<BufWriter<File>>>,
+    /// The `--view` file, open from before the run.
+    view: RefCell<Option<File>>,
     /// What the run is connected to, in words.
     place: RefCell<String>,
 }
@@ -330,6 +350,42 @@ impl Report<'_> {
                 Err(Failure::Usage)
             }
         }
+    }
+
+    /// Opens the `--view` file, before anything moves.
+    fn open_view(&self) -> Result<(), Failure> {
+        let Some(path) = &self.args.view else {
+            return Ok(());
+        };
+        match File::create(path) {
+            Ok(file) => {
+                *self.view.borrow_mut() = Some(file);
+                Ok(())
+            }
+            Err(e) => {
+                let failure = super::view::cannot_write(path, &e);
+                eprintln!("note: nothing was sent");
+                Err(failure)
+            }
+        }
+    }
+
+    /// Writes the view of what ran; when nothing ran, removes the file opened for it (a page
+    /// left from an earlier run must not pass for this one's) and says so. Whether it is
+    /// written (or none was asked for).
+    fn end_view(&self, ran: Option<&Ran>, robot: &Robot) -> bool {
+        let (Some(file), Some(path)) = (self.view.borrow_mut().take(), &self.args.view) else {
+            return true;
+        };
+        let page =
+            ran.and_then(|ran| super::view::of_run(&self.args.file, self.loaded, ran, robot));
+        if let Some(page) = page {
+            return super::view::write_open(file, path, &page).is_ok();
+        }
+        drop(file);
+        let _ = std::fs::remove_file(path);
+        eprintln!("note: {} not written: nothing ran", path.display());
+        true
     }
 
     /// Writes the log: a row per setpoint applied (none when nothing ran), then closes it.
@@ -461,10 +517,11 @@ impl Report<'_> {
     }
 
     /// How the run ended: the log, what is printed, and the exit code.
-    fn end(&self, outcome: Run, checked: &Outcome) -> Result<(), Failure> {
+    fn end(&self, outcome: Run, checked: &Outcome, robot: &Robot) -> Result<(), Failure> {
         match outcome {
             Run::NoSession(failure) => {
                 self.end_log(None);
+                self.end_view(None, robot);
                 let where_ = self.place.borrow().clone();
                 self.failed_json(&failure.describe(), checked)?;
                 eprintln!("error: {where_}: {}", failure.describe());
@@ -480,6 +537,7 @@ impl Report<'_> {
             }
             Run::Refused { reason, outcome } => {
                 self.end_log(None);
+                self.end_view(None, robot);
                 eprintln!("error: {reason}: nothing was moved");
                 match outcome {
                     Some(outcome) => self.refused(Some(&reason), outcome.as_ref())?,
@@ -489,7 +547,12 @@ impl Report<'_> {
             }
             Run::Ran(ran) => {
                 self.end_log(Some(&ran));
-                self.ran(&ran)
+                let viewed = self.end_view(Some(&ran), robot);
+                match self.ran(&ran) {
+                    // The run went well, but the view asked for is missing: say so by the code.
+                    Ok(()) if !viewed => Err(Failure::Usage),
+                    other => other,
+                }
             }
         }
     }

@@ -50,6 +50,9 @@ pub struct Ran {
     pub device: DeviceInfo,
     /// Why the plan was made again from the arm's state, when it was.
     pub replanned: Option<String>,
+    /// The arm's state as the run found it, which the plan starts from: its joints, the
+    /// suction and, on a simulator, where the blocks were.
+    pub start: ArmState,
     /// The check and plan that ran.
     pub outcome: Outcome,
     /// What was streamed.
@@ -184,6 +187,7 @@ pub fn run(
     Run::Ran(Box::new(Ran {
         device,
         replanned,
+        start: state,
         outcome,
         setpoints,
         streamed,
