@@ -27,3 +27,4 @@ mod repl;
 mod robustness;
 mod run;
 mod state;
+mod view;

@@ -140,6 +140,9 @@ pub(crate) fn run(args: &RunArgs) -> Result<(), Failure> {
     };
     if !checked.ok() {
         // Nothing is sent: no port is even opened.
+        if let Some(path) = &args.view {
+            eprintln!("note: {} not written: nothing ran", path.display());
+        }
         report.refused(None, &checked)?;
         return Err(Failure::Negative);
     }

@@ -187,21 +187,23 @@ pub struct Finding {
     pub part: Option<String>,
 }
 
-/// Rounds to `step`.
-fn round(value: f64, step: f64) -> f64 {
-    let r = (value / step).round() * step;
+/// Rounds to `1 / scale` (`scale` a power of ten). Dividing by the scale, rather than
+/// multiplying by the step, gives the double nearest the decimal, which JSON then writes short:
+/// `123.46`, not `123.46000000000001`.
+fn round(value: f64, scale: f64) -> f64 {
+    let r = (value * scale).round() / scale;
     // No `-0` in the data.
     if r == 0.0 { 0.0 } else { r }
 }
 
 /// A time in the data, s (to the microsecond).
 pub fn time(t: f64) -> f64 {
-    round(t, 1e-6)
+    round(t, 1e6)
 }
 
 /// A length in the data, mm (to 0.01 mm).
 pub fn mm(v: f64) -> f64 {
-    round(v, 0.01)
+    round(v, 100.0)
 }
 
 /// A point in the data, mm.
@@ -214,7 +216,7 @@ pub fn pose(p: &Isometry3<f64>) -> [f64; POSE_LEN] {
     let t = p.translation.vector;
     let q = p.rotation.quaternion();
     let sign = if q.w < 0.0 { -1.0 } else { 1.0 };
-    let unit = |v: f64| round(sign * v, 1e-5);
+    let unit = |v: f64| round(sign * v, 1e5);
     [
         mm(t.x),
         mm(t.y),
@@ -246,5 +248,9 @@ mod tests {
             back.angle_to(&rotation)
         );
         assert_eq!(time(0.060_000_000_000_001), 0.06);
+        // Written short.
+        let json = serde_json::to_string(&pose(&p)).unwrap_or_default();
+        assert!(json.starts_with("[123.46,0.0,10.0,"), "{json}");
+        assert!(json.len() < 3 + 7 * 9, "{json}");
     }
 }

@@ -14,6 +14,8 @@ pub mod data;
 mod findings;
 pub mod page;
 pub mod run;
+#[cfg(test)]
+mod tests;
 
 use nalgebra::{Isometry3, Point3, Vector3};
 
