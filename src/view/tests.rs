@@ -309,3 +309,24 @@ fn the_page_holds_the_data_and_nothing_in_it_can_end_its_element() {
     // The lab task's page stays well under 3 MB.
     assert!(html.len() < 2_500_000, "{} bytes", html.len());
 }
+
+#[test]
+fn between_two_frames_the_page_s_interpolation_stays_on_the_path() {
+    // What the page does between frames: positions linearly. Halfway is the worst.
+    let (view, outcome) = plan_view(LAB);
+    let trajectory = outcome.trajectory.as_ref().expect("a plan");
+    let robot = Robot::zju1();
+    let tool = POSES_PER_FRAME - 1;
+    let mut worst: f64 = 0.0;
+    for k in 0..view.frames.t.len() - 1 {
+        let (a, b) = (pose_of(&view, k, tool), pose_of(&view, k + 1, tool));
+        let mid = (a.translation.vector + b.translation.vector) / 2.0;
+        let t = (view.frames.t[k] + view.frames.t[k + 1]) / 2.0;
+        let true_mid = robot.fk(&trajectory.sample(t).state.q).translation.vector;
+        worst = worst.max((mid - true_mid).norm());
+    }
+    eprintln!("interpolated tool point: at most {worst:.4} mm off the path");
+    // 0.20 mm for the lab task, on its fastest joint move: well within the 1 mm a view is
+    // tested to.
+    assert!(worst < 0.5, "{worst} mm");
+}
