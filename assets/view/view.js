@@ -187,7 +187,7 @@ const STILL = new THREE.Color(0x7a8794);
 // --- Showing a time ------------------------------------------------------------------------
 
 let now = 0;
-const held = { p: new THREE.Vector3(), q: new THREE.Quaternion() };
+const blockPose = { p: new THREE.Vector3(), q: new THREE.Quaternion() };
 
 function setTime(t) {
   now = Math.min(Math.max(t, 0), duration);
@@ -201,17 +201,17 @@ function setTime(t) {
   const positions = [];
   for (const { block, mesh } of blocks) {
     const state = lastAt(block.states, now, (s) => s.t);
-    held.p.set(state.pose[0], state.pose[1], state.pose[2]);
-    held.q.set(state.pose[3], state.pose[4], state.pose[5], state.pose[6]).normalize();
+    blockPose.p.set(state.pose[0], state.pose[1], state.pose[2]);
+    blockPose.q.set(state.pose[3], state.pose[4], state.pose[5], state.pose[6]).normalize();
     if (state.held) {
       // Held: its pose is in the flange frame.
-      held.p.applyQuaternion(flange.q).add(flange.p);
-      held.q.premultiply(flange.q);
+      blockPose.p.applyQuaternion(flange.q).add(flange.p);
+      blockPose.q.premultiply(flange.q);
       inCup.push(block.name);
     }
-    mesh.position.copy(held.p);
-    mesh.quaternion.copy(held.q);
-    positions.push(`${block.name} ${held.p.toArray().map((v) => v.toFixed(2)).join(' ')}`);
+    mesh.position.copy(blockPose.p);
+    mesh.quaternion.copy(blockPose.q);
+    positions.push(`${block.name} ${blockPose.p.toArray().map((v) => v.toFixed(2)).join(' ')}`);
   }
   const segment = segmentAt(now);
   showStick(segment);

@@ -321,7 +321,7 @@ fn between_two_frames_the_page_s_interpolation_stays_on_the_path() {
     for k in 0..view.frames.t.len() - 1 {
         let (a, b) = (pose_of(&view, k, tool), pose_of(&view, k + 1, tool));
         let mid = (a.translation.vector + b.translation.vector) / 2.0;
-        let t = (view.frames.t[k] + view.frames.t[k + 1]) / 2.0;
+        let t = f64::midpoint(view.frames.t[k], view.frames.t[k + 1]);
         let true_mid = robot.fk(&trajectory.sample(t).state.q).translation.vector;
         worst = worst.max((mid - true_mid).norm());
     }
