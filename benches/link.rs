@@ -26,7 +26,7 @@ use armscript::exec::stream::{Setpoints, Streamer};
 use armscript::lang::{Loaded, MemoryLoader, load_source};
 use armscript::link::Link;
 use armscript::link::port::Serial;
-use armscript::link::proxy::{Config as ProxyConfig, Proxy};
+use armscript::link::proxy::{Proxy, ProxyConfig};
 use armscript::pipeline::{self, Outcome};
 use armscript::plan::trajectory::Trajectory;
 use armscript::robot::{Joints, Robot};

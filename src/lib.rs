@@ -21,6 +21,7 @@ pub mod sim;
 pub mod source;
 pub mod state;
 pub mod verify;
+pub mod view;
 pub mod world;
 
 /// The serial protocol (the `armscript-protocol` crate): messages, framing, integrity.
