@@ -21,9 +21,9 @@ use nalgebra::{Isometry3, Point3, Vector3};
 
 use crate::diagnostic::{Diagnostic, Site};
 use crate::lang::mission::Mission;
-use crate::source::SourceMap;
 use crate::plan::trajectory::{EventKind, Trajectory};
 use crate::robot::{DOF, Joints, Robot};
+use crate::source::SourceMap;
 use crate::state::ArmState;
 use blocks::{Switch, Timeline};
 use data::{
