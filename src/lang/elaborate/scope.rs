@@ -308,10 +308,12 @@ fn per_time_word(before: &str, word: &str) -> Option<String> {
         .find(|(words, ..)| words.contains(&word.to_ascii_lowercase().as_str()))
         .map(|(_, s, what)| (*s, *what))?;
     let before = before.trim_end().strip_suffix('/')?.trim_end();
-    // The literal before the `/`: `30mm`, `2.5deg`.
+    // The literal before the `/`: `30mm`, `2.5deg` (after any character, ASCII or not).
     let start = before
-        .rfind(|c: char| !(c.is_ascii_alphanumeric() || c == '.'))
-        .map_or(0, |i| i + 1);
+        .char_indices()
+        .rev()
+        .find(|&(_, c)| !(c.is_ascii_alphanumeric() || c == '.'))
+        .map_or(0, |(i, c)| i + c.len_utf8());
     let literal = &before[start..];
     let split = literal
         .find(|c: char| !(c.is_ascii_digit() || c == '.'))
