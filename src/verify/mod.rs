@@ -129,7 +129,7 @@ pub fn verify(
     let mut worst_line: Worst = vec![None; n];
     let mut speeds = vec![Joints::zeros(); trajectory.segments.len()];
     // The last sample of a motion, across segment joins (events between motions are skipped).
-    let mut previous: Option<(f64, JointState)> = None;
+    let mut previous: Option<Previous> = None;
     let allowance = Allowance::new(robot);
     let mut work = 0;
     for (k, seg) in trajectory.segments.iter().enumerate() {
@@ -156,7 +156,8 @@ pub fn verify(
                 *peak = peak.max(qd.abs());
             }
             if seg.duration > 0.0 {
-                if let Some(jump) = jump(robot, previous.as_ref(), time, &state) {
+                let step = previous.as_ref().map(|p| p.step_to(k, seg.start, t));
+                if let Some(jump) = step.and_then(|(dt, last)| jump(robot, dt, last, &state)) {
                     note(
                         &mut worst_limit[seg.instruction],
                         f64::INFINITY,
@@ -164,7 +165,12 @@ pub fn verify(
                         || jump,
                     );
                 }
-                previous = Some((time, state));
+                previous = Some(Previous {
+                    segment: k,
+                    start: seg.start,
+                    t,
+                    state,
+                });
             }
             if let Motion::Line(line) = &seg.motion {
                 line_sample(
@@ -298,17 +304,35 @@ fn line_sample(
     }
 }
 
-/// A jump in velocity or acceleration between a sample and the one before: where two
+/// The sample before, where it was taken: its segment and the time within it.
+struct Previous {
+    segment: usize,
+    start: f64,
+    t: f64,
+    state: JointState,
+}
+
+impl Previous {
+    /// The time from this sample to one at `t` within segment `segment` (starting at `start`),
+    /// and this sample's state. Within a segment the step is taken between segment times, which
+    /// keep their precision however late the segment runs (`start + t` at 1e8 s has lost all
+    /// but 1e-8 s of it, a hundred-thousandth of a sample step); across segments a step within
+    /// the rounding of the absolute time is a join, 0.
+    fn step_to(&self, segment: usize, start: f64, t: f64) -> (f64, &JointState) {
+        if segment == self.segment {
+            return (t - self.t, &self.state);
+        }
+        let (before, now) = (self.start + self.t, start + t);
+        let rounding = 4.0 * f64::EPSILON * now.abs().max(1.0);
+        let dt = now - before;
+        (if dt.abs() <= rounding { 0.0 } else { dt }, &self.state)
+    }
+}
+
+/// A jump in velocity or acceleration between a sample and the one `dt` before: where two
 /// segments meet (the same time) any difference is one; between samples, a velocity change
 /// faster than the acceleration limit allows. What continuity promises, checked.
-fn jump(
-    robot: &Robot,
-    previous: Option<&(f64, JointState)>,
-    time: f64,
-    state: &JointState,
-) -> Option<String> {
-    let (before, last) = previous?;
-    let dt = time - before;
+fn jump(robot: &Robot, dt: f64, last: &JointState, state: &JointState) -> Option<String> {
     for (j, l) in robot.limits().iter().enumerate() {
         let dq = (state.q[j] - last.q[j]).abs();
         let position_jumps = if dt <= 1e-12 {
@@ -651,8 +675,9 @@ mod tests {
     use crate::plan::spline::{Boundary, Spline};
     use crate::plan::trajectory::{Segment, SegmentKind};
 
-    /// A wait, then a joint move starting with `velocity` (rad/s, joint 1): a jump unless 0.
-    fn wait_then_move(velocity: f64) -> (Mission, Trajectory) {
+    /// A wait of `wait` seconds, then a joint move starting with `velocity` (rad/s, joint 1):
+    /// a jump unless 0.
+    fn wait_then_move(wait: f64, velocity: f64) -> (Mission, Trajectory) {
         let robot = Robot::zju1();
         let text = "wait 1s\nmoveJ j(10, 0, 0, 0, 0, 0)\n";
         let loaded = load_source(Path::new("t.arm"), text, &MemoryLoader::new(), &robot);
@@ -666,7 +691,7 @@ mod tests {
             segments: vec![
                 Segment {
                     start: 0.0,
-                    duration: 1.0,
+                    duration: wait,
                     instruction: 0,
                     kind: SegmentKind::Wait,
                     motion: Motion::Hold(Joints::zeros()),
@@ -674,7 +699,7 @@ mod tests {
                     event: None,
                 },
                 Segment {
-                    start: 1.0,
+                    start: wait,
                     duration: 1.0,
                     instruction: 1,
                     kind: SegmentKind::MoveJ,
@@ -697,11 +722,11 @@ mod tests {
     #[test]
     fn a_velocity_jump_between_segments_is_caught() {
         let robot = Robot::zju1();
-        let (mission, smooth) = wait_then_move(0.0);
+        let (mission, smooth) = wait_then_move(1.0, 0.0);
         let start = ArmState::new(&mission.scene, Joints::zeros());
         let report = verify(&smooth, &mission, &robot, &start);
         assert!(report.diagnostics.is_empty(), "{:?}", report.diagnostics);
-        let (mission, jumping) = wait_then_move(0.3);
+        let (mission, jumping) = wait_then_move(1.0, 0.3);
         let report = verify(&jumping, &mission, &robot, &start);
         let found: Vec<_> = report.diagnostics.iter().collect();
         assert_eq!(found.len(), 1, "{found:?}");
@@ -710,6 +735,28 @@ mod tests {
             found[0]
                 .message
                 .contains("joint 1's velocity jumps from 0 to 17.189 deg/s"),
+            "{}",
+            found[0].message
+        );
+    }
+
+    /// A move that starts a thousand days in: its samples' absolute times have lost all but
+    /// 1e-8 s of precision, which must not read as a jump (it did, from a student's script),
+    /// while a true jump there is still caught.
+    #[test]
+    fn a_late_motion_is_smooth_and_a_late_jump_is_caught() {
+        let robot = Robot::zju1();
+        let late = 1000.0 * 86400.0;
+        let (mission, smooth) = wait_then_move(late, 0.0);
+        let start = ArmState::new(&mission.scene, Joints::zeros());
+        let report = verify(&smooth, &mission, &robot, &start);
+        assert!(report.diagnostics.is_empty(), "{:?}", report.diagnostics);
+        let (mission, jumping) = wait_then_move(late, 0.3);
+        let report = verify(&jumping, &mission, &robot, &start);
+        let found: Vec<_> = report.diagnostics.iter().collect();
+        assert_eq!(found.len(), 1, "{found:?}");
+        assert!(
+            found[0].message.contains("velocity jumps"),
             "{}",
             found[0].message
         );
