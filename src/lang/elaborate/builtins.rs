@@ -152,6 +152,7 @@ impl Elaborator<'_> {
             args.push((self.eval_wanting(a, wanted, ctx)?, a.span));
         }
         if args.iter().any(|(v, _)| *v == Value::Unknown) {
+            self.check_known_args(builtin, &args, ctx)?;
             return Ok(Value::Unknown);
         }
         let (l, a) = (Dim::LENGTH, Dim::ANGLE);
@@ -208,6 +209,49 @@ impl Elaborator<'_> {
                 top.map(Value::Pose).ok_or(Reported)
             }
         }
+    }
+
+    /// The arguments that are known when others are not (a parameter of a procedure no call
+    /// expanded): each is checked as a call would check it, so `above(x, 10)` still asks for a
+    /// unit and `p(x, 0, 0, 180mm, 0, 0)` still finds the length among the angles.
+    fn check_known_args(
+        &mut self,
+        builtin: Builtin,
+        args: &[(Value, Span)],
+        ctx: &Ctx,
+    ) -> Result<(), Reported> {
+        let (l, a) = (Dim::LENGTH, Dim::ANGLE);
+        let signature = builtin.signature();
+        for (k, arg) in args.iter().enumerate() {
+            if arg.0 == Value::Unknown {
+                continue;
+            }
+            let one = std::slice::from_ref(arg);
+            match (builtin, k) {
+                (Builtin::P, _) => {
+                    let dim = if k < 3 { l } else { a };
+                    self.bare_all(one, &[dim], &POSE_SLOTS[k..], signature, ctx)?;
+                }
+                (Builtin::J, _) => {
+                    self.bare_all(one, &[a], &JOINT_SLOTS[k..], signature, ctx)?;
+                }
+                (Builtin::Offset | Builtin::Above | Builtin::Reltool, 0) => {
+                    self.pose_arg(arg, ctx)?;
+                }
+                (Builtin::Above, _) => {
+                    self.quantity(&arg.0, arg.1, l, ctx)?;
+                }
+                (Builtin::Offset | Builtin::Reltool, 1..=3) => {
+                    self.bare_all(one, &[l], &DELTA_SLOTS[k - 1..], signature, ctx)?;
+                }
+                (Builtin::Reltool, _) => {
+                    self.bare_all(one, &[a], &POSE_SLOTS[k - 1..], signature, ctx)?;
+                }
+                // One argument each, so never known beside an unknown one.
+                (Builtin::Offset | Builtin::Fk | Builtin::Top, _) => {}
+            }
+        }
+        Ok(())
     }
 
     /// Lengths and angles where bare numbers mean mm and deg, one per argument; `slots`

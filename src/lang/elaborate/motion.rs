@@ -22,15 +22,19 @@ impl Elaborator<'_> {
             ast::MotionKeyword::Linear => MoveKind::Linear,
             ast::MotionKeyword::Joint | ast::MotionKeyword::Home => MoveKind::Joint,
         };
-        let target = match &m.target {
+        let home = Waypoint {
+            target: Target::Joints(Joints::zeros()),
+            span: m.keyword,
+        };
+        // A target known only in a call (a parameter, in a procedure no call expanded) stands
+        // in as home, so that the options are still checked; nothing is emitted then.
+        let (target, known) = match &m.target {
             Some(e) => match self.target(e, ctx) {
-                Ok(t) => t,
+                Ok(Some(t)) => (t, true),
+                Ok(None) => (home, false),
                 Err(_) => return,
             },
-            None => Waypoint {
-                target: Target::Joints(Joints::zeros()),
-                span: m.keyword,
-            },
+            None => (home, true),
         };
         let mut mv = Move {
             kind,
@@ -62,7 +66,7 @@ impl Elaborator<'_> {
             }
             ok &= self.option(m.kind, option, &mut mv, ctx).is_ok();
         }
-        if ok {
+        if ok && known {
             let fly = mv.fly;
             self.emit(InstructionKind::Move(mv), span, ctx);
             if !ctx.dry {
@@ -71,20 +75,21 @@ impl Elaborator<'_> {
         }
     }
 
-    /// A target: a pose or joints.
-    fn target(&mut self, e: &Expr, ctx: &Ctx) -> Result<Waypoint, Reported> {
+    /// A target: a pose or joints; `None` when it is known only in a call.
+    fn target(&mut self, e: &Expr, ctx: &Ctx) -> Result<Option<Waypoint>, Reported> {
         let v = self.eval(e, ctx)?;
         let target = match v {
             Value::Pose(p) => Target::Pose(p),
             Value::Joints(q) => Target::Joints(q),
+            Value::Unknown => return Ok(None),
             other => {
                 return Err(self.wrong_kind(&other, e.span, "a target (a pose or joints)", ctx));
             }
         };
-        Ok(Waypoint {
+        Ok(Some(Waypoint {
             target,
             span: e.span,
-        })
+        }))
     }
 
     fn option(
@@ -128,7 +133,9 @@ impl Elaborator<'_> {
                     );
                 }
                 for p in points {
-                    mv.via.push(self.target(p, ctx)?);
+                    if let Some(point) = self.target(p, ctx)? {
+                        mv.via.push(point);
+                    }
                 }
             }
             OptionKind::Speed(e) => self.rate_option(kind, e, true, &mut mv.limits, ctx)?,
