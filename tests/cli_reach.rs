@@ -212,3 +212,16 @@ fn usage_errors_exit_2_and_say_why() {
         assert!(stderr.contains(says), "{args:?}: {stderr}");
     }
 }
+
+#[test]
+fn a_picture_named_other_than_svg_is_a_usage_error_and_nothing_is_written() {
+    for name in ["reach.png", "reach"] {
+        let path = temp(name);
+        let _ = std::fs::remove_file(&path);
+        let out = arm(&["reach", "--step", "40", "--plot", &path.to_string_lossy()]);
+        assert_eq!(code(&out), 2, "{}", String::from_utf8_lossy(&out.stdout));
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains("name the file `.svg`"), "{err}");
+        assert!(!path.exists(), "{} was written", path.display());
+    }
+}

@@ -63,16 +63,7 @@ pub(crate) fn run(args: &PlanArgs) -> Result<(), Failure> {
     let robot = Robot::zju1();
     let start = start_or_zero(args.from.as_deref(), &robot)?;
     if let Some(path) = &args.plot {
-        if !path
-            .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("svg"))
-        {
-            eprintln!(
-                "error: --plot {}: the plot is written as SVG; name the file `.svg`",
-                path.display()
-            );
-            return Err(Failure::Usage);
-        }
+        super::plot::check_svg_name(path)?;
     }
     if let Some(path) = &args.view {
         super::view::check_name(path)?;

@@ -5,6 +5,7 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
+use super::Failure;
 use super::check::FileResult;
 use super::samples::{Row, rows};
 use crate::geometry::rad_to_deg;
@@ -67,6 +68,23 @@ impl Quantity {
                 rad_to_deg(l.max_acceleration),
             ),
         }
+    }
+}
+
+/// A usage error unless `path` names an SVG file: the pictures (`arm plan --plot`,
+/// `arm reach --plot`) are drawn as SVG, and a `.png` holding SVG opens nowhere.
+pub(crate) fn check_svg_name(path: &Path) -> Result<(), Failure> {
+    if path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("svg"))
+    {
+        Ok(())
+    } else {
+        eprintln!(
+            "error: --plot {}: the picture is written as SVG; name the file `.svg`",
+            path.display()
+        );
+        Err(Failure::Usage)
     }
 }
 

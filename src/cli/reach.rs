@@ -106,6 +106,9 @@ pub(crate) struct ReachMap {
 
 /// `arm reach`.
 pub(crate) fn run(args: &ReachArgs) -> Result<(), Failure> {
+    if let Some(path) = &args.plot {
+        super::plot::check_svg_name(path)?;
+    }
     let robot = Robot::zju1();
     let orientation_deg = match args.orientation.as_deref() {
         Some(&[rx, ry, rz]) => [rx, ry, rz],
