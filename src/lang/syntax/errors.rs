@@ -468,6 +468,7 @@ fn special_case(
         .or_else(|| text_problem(file, at, found, &line[at - line_start..], span))
         .or_else(|| unit_problem(file, text, at, found, line_start, span))
         .or_else(|| proc_without_params(file, line_start, line))
+        .or_else(|| other_language_form(file, line_start, line))
 }
 
 /// A name with letters outside ASCII.
@@ -619,6 +620,57 @@ fn proc_without_params(file: FileId, line_start: usize, line: &str) -> Option<Di
             "write `proc {name}() {{ ... }}`, with its parameters between the parentheses"
         )),
     )
+}
+
+/// A form from another language that armscript writes its own way: `let a := ...` (Pascal,
+/// Go) and `for i in range(3)` (Python).
+fn other_language_form(file: FileId, line_start: usize, line: &str) -> Option<Diagnostic> {
+    let code = line.split('#').next().unwrap_or(line);
+    let words: Vec<&str> = code.split_whitespace().collect();
+    if words.first() == Some(&"let") {
+        let at = code.find(":=")?;
+        let name = words.get(1).map_or("a", |w| w.trim_end_matches(":="));
+        let start = line_start + at;
+        return Some(
+            Diagnostic::error(
+                Code::Syntax,
+                Span::new(file, start, start + 2),
+                "`let` binds a name with `=`",
+            )
+            .label("not `=`")
+            .help(format!("write `let {name} = ...`")),
+        );
+    }
+    if words.first() == Some(&"for") && words.get(2) == Some(&"in") {
+        let at = code.find("range(")?;
+        let close = at + code[at..].find(')')?;
+        let inside: Vec<&str> = code[at + 6..close].split(',').map(str::trim).collect();
+        let (from, to) = match inside.as_slice() {
+            [n] => ("0", *n),
+            [a, b] => (*a, *b),
+            _ => return None,
+        };
+        let name = words.get(1).copied().unwrap_or("i");
+        let start = line_start + at;
+        return Some(
+            Diagnostic::error(
+                Code::Syntax,
+                Span::new(file, start, line_start + close + 1),
+                "a `for` loop runs over a range written `A..B`",
+            )
+            .label("not a range")
+            .help(match (from.parse::<i64>(), to.parse::<i64>()) {
+                (Ok(a), Ok(b)) if a < b => format!(
+                    "write `for {name} in {from}..{to}` ({name} takes {a} to {}, as in Python)",
+                    b - 1
+                ),
+                _ => format!(
+                    "write `for {name} in {from}..{to}` ({name} from {from} up to {to} - 1)"
+                ),
+            }),
+        );
+    }
+    None
 }
 
 /// The first word of `line` (outside texts and comments) that mixes in letters outside ASCII,
