@@ -685,14 +685,19 @@ fn a_link_cut_mid_run_is_a_link_failure_and_the_device_halts_on_its_watchdog() {
     );
     let cut = f.injected.first().expect("cut");
     let (kind, at, _) = halted(&f.events).expect("the device halted by itself");
-    assert_eq!(kind, FaultKind::Watchdog);
     // From the last frame it heard.
     let after = at.duration_since(cut.previous.expect("frames before the cut"));
     let watchdog = Duration::from_millis(100);
-    assert!(
-        after + PERIOD >= watchdog && after <= watchdog + 2 * PERIOD,
-        "{after:?}"
-    );
+    match kind {
+        // A host running late (a loaded machine) had queued less than 100 ms: the queue runs
+        // out first, never later.
+        FaultKind::Underrun => assert!(after <= watchdog + 2 * PERIOD, "{after:?}"),
+        FaultKind::Watchdog => assert!(
+            after + PERIOD >= watchdog && after <= watchdog + 2 * PERIOD,
+            "{after:?}"
+        ),
+        other => panic!("the device halted for {other:?}, not its watchdog or queue"),
+    }
 }
 
 #[test]

@@ -442,15 +442,15 @@ impl Elaborator<'_> {
                 "cannot run a negative number of times",
                 "write a whole number, 0 or more".to_string(),
             ))
-        } else if n.fract() != 0.0 {
-            Some((
-                "needs a whole number of times",
-                "write a whole number such as `3`".to_string(),
-            ))
         } else if n > MAX_LOOP_COUNT {
             Some((
                 "runs too many times",
                 format!("a loop runs at most {} times", short(MAX_LOOP_COUNT)),
+            ))
+        } else if n.fract() != 0.0 {
+            Some((
+                "needs a whole number of times",
+                "write a whole number such as `3`".to_string(),
             ))
         } else {
             None
@@ -476,7 +476,8 @@ impl Elaborator<'_> {
         }
         match v.as_number() {
             Some(n) if n.fract() == 0.0 && n.abs() <= MAX_LOOP_COUNT => Ok(n as i64),
-            Some(n) if n.fract() == 0.0 => {
+            // Too large whatever its fraction: at 1e11 a fraction is not even printed.
+            Some(n) if n.abs() > MAX_LOOP_COUNT => {
                 let d = Diagnostic::error(
                     Code::Range,
                     e.span,
