@@ -15,6 +15,7 @@ mod cli_kinematics;
 mod cli_plan;
 mod cli_reach;
 mod collision;
+mod collision_reference;
 mod common;
 mod corpus;
 mod euler;

@@ -116,12 +116,15 @@ const blocks = data.blocks.map((block, i) => {
   return { block, mesh };
 });
 
-/** A capsule from a to b (in its frame's coordinates) of this radius, as a mesh. */
+/** A capsule (or, flat, a cylinder) from a to b (in its frame's coordinates) of this radius, as a mesh. */
 function capsule(shape, color) {
   const from = vec(shape.a);
   const axis = vec(shape.b).sub(from);
   const length = axis.length();
-  const mesh = new THREE.Mesh(new THREE.CapsuleGeometry(shape.radius, length, 6, 20), material(color));
+  const geometry = shape.flat
+    ? new THREE.CylinderGeometry(shape.radius, shape.radius, length, 40)
+    : new THREE.CapsuleGeometry(shape.radius, length, 6, 20);
+  const mesh = new THREE.Mesh(geometry, material(color));
   mesh.position.copy(from).addScaledVector(axis, 0.5);
   if (length > 1e-9) mesh.quaternion.setFromUnitVectors(new THREE.Vector3(0, 1, 0), axis.normalize());
   return mesh;

@@ -11,7 +11,7 @@ use crate::diagnostic::short;
 use crate::diagnostic::{Code, Diagnostic, Diagnostics};
 use crate::geometry::Solid;
 use crate::lang::mission::Scene;
-use crate::robot::Robot;
+use crate::robot::{LinkKind, Robot};
 use crate::source::Span;
 use crate::world::{SET_DOWN_TOLERANCE, World};
 use nalgebra::Vector3;
@@ -72,10 +72,18 @@ impl Solids<'_> {
         let (link, depth) = fixed
             .map(|l| {
                 let (a, b) = (Vector3::from(l.a), Vector3::from(l.b));
-                (l, -solid.distance_to_capsule(&a, &b, l.radius))
+                let distance = match l.kind {
+                    LinkKind::Capsule => solid.distance_to_capsule(&a, &b, l.radius),
+                    LinkKind::Cylinder => solid.distance_to_cylinder(&a, &b, l.radius),
+                };
+                (l, -distance)
             })
             .max_by(|x, y| x.1.total_cmp(&y.1))?;
-        let top = link.a[2].max(link.b[2]) + link.radius;
+        let top = link.a[2].max(link.b[2])
+            + match link.kind {
+                LinkKind::Capsule => link.radius,
+                LinkKind::Cylinder => 0.0,
+            };
         (depth > SET_DOWN_TOLERANCE).then(|| {
             Diagnostic::error(
                 Code::Scene,

@@ -188,7 +188,15 @@ fn draw_base(chart: &mut Chart<'_, '_>, side: Side, robot: &Robot) -> Result<(),
                     .map_err(|e| e.to_string())?;
             }
             Side::Side => {
-                let (low, high) = (base.a[2].min(base.b[2]) - r, base.a[2].max(base.b[2]) + r);
+                // A capsule's round ends reach past its axis; a cylinder's flat ends do not.
+                let cap = match base.kind {
+                    crate::robot::LinkKind::Capsule => r,
+                    crate::robot::LinkKind::Cylinder => 0.0,
+                };
+                let (low, high) = (
+                    base.a[2].min(base.b[2]) - cap,
+                    base.a[2].max(base.b[2]) + cap,
+                );
                 let low = low.max(0.0);
                 chart
                     .draw_series([Rectangle::new(

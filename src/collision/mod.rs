@@ -20,20 +20,36 @@
 mod rules;
 mod shapes;
 
-use nalgebra::{Isometry3, Point3};
+use nalgebra::{Isometry3, Point3, Vector3};
 use parry3d_f64::math::Pose as PPose;
 use parry3d_f64::shape::Cuboid;
 
 use crate::geometry::{Solid, signed_distance, to_parry, to_vector};
 use crate::lang::mission::Scene;
-use crate::robot::{DOF, Joints, Robot};
+use crate::robot::{DOF, Joints, LinkKind, Robot};
 use crate::world::BlockState;
 use rules::Rule;
-use shapes::{Bounds, Placed, Thing};
+use shapes::{Bounds, Geometry, Placed, Thing};
 
 /// A carried block may sink this far (mm) into the table or the block it is set on and still
 /// only rest on it (what the world lets a block be set down pressed in by).
 pub const RESTING_TOLERANCE: f64 = crate::world::SET_DOWN_TOLERANCE;
+
+/// How far (mm) the cup may move across a block's top face, perpendicular to its own axis,
+/// while pressed into it: pressing is for taking a block, straight down onto it and straight
+/// up off it, and a cup dragged across the face while pressed in scrapes it. A millimetre is
+/// more than a straight `moveL` onto the face wanders (0.01 mm) and less than any sideways
+/// motion meant as one.
+pub const PRESS_SLIDE: f64 = 1.0;
+
+/// The presses of the cup onto blocks' top faces under way: where each began, so that a press
+/// that slides across the face is told from one straight down and up. A probe updates it; keep
+/// one across the probes of a motion (a new one for each probe allows every press).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Presses {
+    /// The standing block pressed, and the cup's tip in the block's frame when the press began.
+    started: Vec<(usize, Vector3<f64>)>,
+}
 
 /// One pair to measure.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -53,9 +69,14 @@ pub struct Nearest {
 pub struct Probe {
     /// The nearest pair that must not touch (intended contacts do not count).
     pub nearest: Option<Nearest>,
-    /// How far the arm is from any hit, mm: the nearest pair's distance, or an intended contact's
-    /// distance plus the depth it may reach. What conservative advancement steps by.
+    /// How far the arm is from any hit against what does not move with it (the table,
+    /// obstacles, standing blocks), mm: the nearest pair's distance, or an intended contact's
+    /// distance plus the depth it may reach (for a press, the slide it has left too). What
+    /// conservative advancement steps by.
     pub margin: f64,
+    /// The same for the arm against itself and the block it carries, mm: two moving parts,
+    /// which can close on each other at the sum of their speeds.
+    pub self_margin: f64,
     /// Pairs touching where they must not, deepest first.
     pub hits: Vec<Contact>,
 }
@@ -137,12 +158,14 @@ impl Collider {
             let frame = frames[link.frame.min(DOF)];
             let a = frame * Point3::from(link.a);
             let b = frame * Point3::from(link.b);
-            moving.push(Placed::capsule(
-                Thing::Link(k),
-                a.coords,
-                b.coords,
-                link.radius,
-            ));
+            moving.push(match link.kind {
+                LinkKind::Capsule => {
+                    Placed::capsule(Thing::Link(k), a.coords, b.coords, link.radius)
+                }
+                LinkKind::Cylinder => {
+                    Placed::cylinder(Thing::Link(k), a.coords, b.coords, link.radius)
+                }
+            });
         }
         let flange = frames[DOF];
         let reach = tool.translation.vector;
@@ -167,7 +190,7 @@ impl Collider {
     }
 
     /// Probes the arm at `q` with `tool` (the `tool` setting) among `blocks`, of which the cup
-    /// holds the one at index `held`.
+    /// holds the one at index `held`, taking every press of the cup onto a block as just begun.
     pub fn probe(
         &self,
         q: &Joints,
@@ -175,6 +198,21 @@ impl Collider {
         blocks: &[BlockState],
         held: Option<usize>,
     ) -> Probe {
+        self.probe_pressing(q, tool, blocks, held, &mut Presses::default())
+    }
+
+    /// [`Collider::probe`], with the presses of the cup under way since earlier probes of the
+    /// same motion: a press that has slid more than [`PRESS_SLIDE`] across the face since it
+    /// began is a hit.
+    pub fn probe_pressing(
+        &self,
+        q: &Joints,
+        tool: &Isometry3<f64>,
+        blocks: &[BlockState],
+        held: Option<usize>,
+        presses: &mut Presses,
+    ) -> Probe {
+        let mut pressing = Presses::default();
         let moving = self.place(q, tool, held.and_then(|k| Some((k, blocks.get(k)?))));
         let standing: Vec<Placed> = blocks
             .iter()
@@ -191,7 +229,13 @@ impl Collider {
                     _ => None,
                 };
                 let rule = self.rule(pair, &moving[i], block);
-                (bound + rule.allowance(), bound, pair, i, other, rule)
+                // A press's allowance starts with the press, which needs an overlap.
+                let reach = if matches!(rule, Rule::Press(_)) {
+                    bound
+                } else {
+                    bound + rule.allowance()
+                };
+                (reach, bound, pair, i, other, rule)
             })
             .collect();
         // Nearest to a hit first, so that the margin drops early and prunes the rest.
@@ -199,13 +243,20 @@ impl Collider {
         let mut probe = Probe {
             nearest: None,
             margin: f64::INFINITY,
+            self_margin: f64::INFINITY,
             hits: Vec::new(),
         };
         let mut nearest = f64::INFINITY;
         for (reach, bound, pair, i, other, rule) in pairs {
             let allowance = rule.allowance();
+            let moving_pair = matches!(other, Other::Moving(_));
+            let margin = if moving_pair {
+                probe.self_margin
+            } else {
+                probe.margin
+            };
             // Skip what cannot lower the margin, be a hit, or (for pairs kept apart) be nearer.
-            let needed = reach < probe.margin.max(0.0) || (rule == Rule::Apart && bound < nearest);
+            let needed = reach < margin.max(0.0) || (rule == Rule::Apart && bound < nearest);
             if !needed {
                 continue;
             }
@@ -222,11 +273,26 @@ impl Collider {
                 }
                 (Other::World, _) => continue,
             };
-            probe.margin = probe.margin.min(distance + allowance);
-            let hit = match rule {
-                Rule::Apart => distance <= 0.0,
-                Rule::Rests(depth) => distance < -depth,
+            let (left, hit) = match rule {
+                Rule::Apart => (distance, distance <= 0.0),
+                Rule::Rests(depth) => (distance + depth, distance < -depth),
+                Rule::Press(_) if distance >= 0.0 => (distance, false),
+                Rule::Press(_) => {
+                    let slide = match other {
+                        Other::Block(j) => self.slide(a, &standing[j], presses, &mut pressing),
+                        _ => 0.0,
+                    };
+                    (
+                        (distance + allowance).min(PRESS_SLIDE - slide),
+                        slide > PRESS_SLIDE,
+                    )
+                }
             };
+            if moving_pair {
+                probe.self_margin = probe.self_margin.min(left);
+            } else {
+                probe.margin = probe.margin.min(left);
+            }
             if hit || (rule == Rule::Apart && distance < nearest) {
                 let between = (self.name(pair.0, blocks), self.name(pair.1, blocks));
                 if hit {
@@ -249,7 +315,42 @@ impl Collider {
             }
         }
         probe.hits.sort_by(|x, y| y.depth.total_cmp(&x.depth));
+        // Presses not seen pressing now have ended.
+        *presses = pressing;
         probe
+    }
+
+    /// How far the cup has slid across `block`'s face since its press began, perpendicular to
+    /// its own axis, mm; records the press in `now` (begun here when `before` has none).
+    fn slide(&self, cup: &Placed, block: &Placed, before: &Presses, now: &mut Presses) -> f64 {
+        let (Thing::Block(k), Geometry::Capsule { a, b, radius }, Geometry::Cuboid { frame, .. }) =
+            (block.thing, &cup.geometry, &block.geometry)
+        else {
+            return 0.0;
+        };
+        let Some(axis) = (b - a).try_normalize(1e-12) else {
+            return 0.0;
+        };
+        let tip = frame.inverse_transform_point(&Point3::from(b + axis * *radius));
+        let start = before
+            .started
+            .iter()
+            .find(|(j, _)| *j == k)
+            .map_or(tip.coords, |(_, start)| *start);
+        let moved = tip.coords - start;
+        let along = frame.inverse_transform_vector(&axis);
+        let slide = (moved - along * moved.dot(&along)).norm();
+        // A slide is reported once, where it passes the allowance: from there on the press is
+        // measured afresh (lifting the cup off afterwards is no second collision).
+        now.started.push((
+            k,
+            if slide > PRESS_SLIDE {
+                tip.coords
+            } else {
+                start
+            },
+        ));
+        slide
     }
 
     /// Every pair that could touch, with a lower bound on its distance: `(bound, pair, the
@@ -446,6 +547,97 @@ mod tests {
             ..cube("b", 0.0, 0.0, 0.0)
         };
         assert!(!w.probe(&q, &tool, &[tilted], None).hits.is_empty());
+    }
+
+    #[test]
+    fn a_press_that_slides_across_the_face_is_a_hit() {
+        let w = world();
+        let (q, tip) = down();
+        let tool = Isometry3::identity();
+        // A wide block, its top 3 mm above the tip: the cup is pressed 3 mm into it.
+        let wide = |dx: f64| BlockState {
+            name: "b".to_string(),
+            pose: Isometry3::translation(tip.x + dx, tip.y, tip.z + 3.0 - 30.0),
+            size: Vector3::new(100.0, 100.0, 30.0),
+        };
+        let mut presses = Presses::default();
+        // Moving the block under the cup is the cup moving across it: a straight press first,
+        // then half the allowed slide, then past it.
+        for (dx, hit) in [(0.0, false), (-0.5 * PRESS_SLIDE, false), (-2.0, true)] {
+            let probe = w.probe_pressing(&q, &tool, &[wide(dx)], None, &mut presses);
+            assert_eq!(!probe.hits.is_empty(), hit, "{dx}: {probe:?}");
+            if hit {
+                assert!((probe.hits[0].depth - 3.0).abs() < 1e-6, "{probe:?}");
+            } else {
+                // The margin is the slide left, less than the depth left.
+                let left = PRESS_SLIDE + dx;
+                assert!((probe.margin - left).abs() < 1e-6, "{probe:?}");
+            }
+        }
+        // Lifted off, the press is over; a new one starts afresh wherever it is.
+        let above = BlockState {
+            pose: Isometry3::translation(tip.x, tip.y, tip.z - 40.0),
+            ..wide(0.0)
+        };
+        assert!(
+            w.probe_pressing(&q, &tool, &[above], None, &mut presses)
+                .hits
+                .is_empty()
+        );
+        let probe = w.probe_pressing(&q, &tool, &[wide(-2.0)], None, &mut presses);
+        assert!(probe.hits.is_empty(), "{probe:?}");
+        // Without a record of where it began, every press is new (the simple probe).
+        assert!(w.probe(&q, &tool, &[wide(-20.0)], None).hits.is_empty());
+    }
+
+    #[test]
+    fn a_tool_folded_back_onto_the_wrist_is_a_hit() {
+        let w = world();
+        let q = Joints::from([0.0, 0.5, 1.0, 0.5, 0.0, 0.0]);
+        // 70 mm back from the flange along the cup: through wrist 3.
+        let back = Isometry3::translation(0.0, 0.0, -70.0);
+        let probe = w.probe(&q, &back, &[], None);
+        assert!(
+            probe
+                .hits
+                .iter()
+                .any(|h| h.between == ("tool".into(), "wrist 3".into())),
+            "{probe:?}"
+        );
+        // Straight out, it is clear of the arm.
+        let out = Isometry3::translation(0.0, 0.0, 70.0);
+        assert!(w.probe(&q, &out, &[], None).hits.is_empty());
+    }
+
+    #[test]
+    fn a_tool_pointing_into_the_carried_block_is_a_hit() {
+        let w = world();
+        let robot = Robot::zju1();
+        let q = Joints::from([0.0, 0.5, 1.0, 0.5, 0.0, 0.0]);
+        let flange = robot.flange(&q);
+        // A block hanging from the cup, its top face at the flange.
+        let block = BlockState {
+            name: "b".to_string(),
+            pose: flange
+                * Isometry3::from_parts(
+                    nalgebra::Translation3::new(0.0, 0.0, 30.0),
+                    nalgebra::UnitQuaternion::from_euler_angles(PI, 0.0, 0.0),
+                ),
+            size: Vector3::new(30.0, 30.0, 30.0),
+        };
+        let through = Isometry3::translation(0.0, 0.0, 60.0);
+        let probe = w.probe(&q, &through, std::slice::from_ref(&block), Some(0));
+        assert!(
+            probe.hits.iter().any(|h| h.between.1 == "tool"),
+            "{probe:?}"
+        );
+        // Sideways along the top face, it only lies on the block.
+        let sideways = Isometry3::translation(60.0, 0.0, 0.0);
+        let probe = w.probe(&q, &sideways, &[block], Some(0));
+        assert!(
+            !probe.hits.iter().any(|h| h.between.1 == "tool"),
+            "{probe:?}"
+        );
     }
 
     #[test]

@@ -14,6 +14,10 @@ pub(super) enum Rule {
     Apart,
     /// By design, up to this depth (mm); not counted as clearance.
     Rests(f64),
+    /// The cup pressed onto a block's top face: up to the depth the cup can take a block from,
+    /// (mm), and only while it has slid no more than [`super::PRESS_SLIDE`] across the face since
+    /// the press began; not counted as clearance.
+    Press(f64),
 }
 
 impl Rule {
@@ -22,6 +26,7 @@ impl Rule {
         match self {
             Rule::Apart => 0.0,
             Rule::Rests(depth) => depth,
+            Rule::Press(depth) => depth,
         }
     }
 }
@@ -32,14 +37,14 @@ impl Collider {
         let model = self.robot.collision();
         match (a, b) {
             (Thing::Link(i), Thing::Link(j)) => model.pairs.contains(&(i.min(j), i.max(j))),
-            // The tool stick continues the cup: it meets what the cup can meet.
             (Thing::Link(i), Thing::Tool) | (Thing::Tool, Thing::Link(i)) => {
-                let cup = model.links.len().saturating_sub(1);
-                model.pairs.contains(&(i.min(cup), i.max(cup)))
+                model.tool_pairs.contains(&i)
             }
             (Thing::Link(i), Thing::Held(_)) | (Thing::Held(_), Thing::Link(i)) => {
                 !model.holds.contains(&i)
             }
+            // A tool stick pointing into the block the cup holds.
+            (Thing::Tool, Thing::Held(_)) | (Thing::Held(_), Thing::Tool) => true,
             _ => false,
         }
     }
@@ -59,6 +64,12 @@ impl Collider {
                 Thing::Held(_) | Thing::Tool,
                 Thing::Table | Thing::Block(_) | Thing::Obstacle(_),
             ) => Rule::Rests(RESTING_TOLERANCE),
+            // The stick starts at the cup's tip, on the top face of the block the cup holds: it
+            // may lie on it as deep as its own radius and the cup's press; deeper, it points
+            // into the block.
+            Pair(Thing::Held(_), Thing::Tool) => {
+                Rule::Rests(model.tool_radius + self.robot.suction().max_gap)
+            }
             Pair(Thing::Link(i), Thing::Block(_) | Thing::Obstacle(_))
                 if model.links.get(i).is_some_and(|l| l.frame == 0) =>
             {
@@ -67,7 +78,7 @@ impl Collider {
             Pair(Thing::Link(i), Thing::Block(_))
                 if Some(i) == cup && block.is_some_and(|b| self.presses_on(part, b)) =>
             {
-                Rule::Rests(self.robot.suction().max_gap)
+                Rule::Press(self.robot.suction().max_gap)
             }
             _ => Rule::Apart,
         }

@@ -6,7 +6,7 @@ use parry3d_f64::math::Pose as PPose;
 use parry3d_f64::query;
 use parry3d_f64::shape::{Capsule, Cuboid, Segment, Shape};
 
-use crate::geometry::{Solid, signed_distance, to_parry, to_vector};
+use crate::geometry::{Solid, cylinder, signed_distance, to_parry, to_vector};
 use crate::world::BlockState;
 
 /// What can be hit.
@@ -30,6 +30,12 @@ pub(super) enum Thing {
 pub(super) enum Geometry {
     /// A segment swept by a sphere: links and the tool stick.
     Capsule {
+        a: Vector3<f64>,
+        b: Vector3<f64>,
+        radius: f64,
+    },
+    /// A cylinder with flat ends at `a` and `b`: the base column.
+    Cylinder {
         a: Vector3<f64>,
         b: Vector3<f64>,
         radius: f64,
@@ -109,6 +115,14 @@ impl Placed {
         }
     }
 
+    pub(super) fn cylinder(thing: Thing, a: Vector3<f64>, b: Vector3<f64>, radius: f64) -> Placed {
+        Placed {
+            thing,
+            bounds: Bounds::of(&[a, b], radius),
+            geometry: Geometry::Cylinder { a, b, radius },
+        }
+    }
+
     pub(super) fn block(thing: Thing, block: &BlockState) -> Placed {
         let Solid {
             centre: centre_pose,
@@ -137,6 +151,11 @@ impl Placed {
     pub(super) fn bottom(&self) -> f64 {
         match &self.geometry {
             Geometry::Capsule { a, b, radius } => a.z.min(b.z) - radius,
+            Geometry::Cylinder { a, b, radius } => {
+                // The rim of the lower end reaches below its centre as far as the end tilts.
+                let axis = (b - a).try_normalize(1e-12).unwrap_or_else(Vector3::z);
+                a.z.min(b.z) - radius * (1.0 - axis.z * axis.z).max(0.0).sqrt()
+            }
             Geometry::Cuboid { bottom, .. } => *bottom,
         }
     }
@@ -148,6 +167,10 @@ impl Placed {
                 PPose::IDENTITY,
                 Box::new(Capsule::new(to_vector(a), to_vector(b), *radius)),
             ),
+            Geometry::Cylinder { a, b, radius } => {
+                let (pose, shape) = cylinder(a, b, *radius);
+                (pose, Box::new(shape))
+            }
             Geometry::Cuboid { pose, cuboid, .. } => (*pose, Box::new(*cuboid)),
         }
     }

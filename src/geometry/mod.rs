@@ -11,7 +11,7 @@ mod solid;
 pub use angle::{deg, rad_to_deg, wrap_to_pi};
 pub use euler::{EulerXyz, euler_xyz, pose_from_xyz_euler, rotation_from_euler_xyz};
 pub use solid::{
-    FOOTPRINT_OVERLAP, Solid, hull_contains, signed_distance, to_parry, to_vector, top_of,
+    FOOTPRINT_OVERLAP, Solid, cylinder, hull_contains, signed_distance, to_parry, to_vector, top_of,
 };
 
 /// A rigid transform in the base frame: translation in mm, rotation as a unit quaternion.

@@ -4,7 +4,7 @@
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use parry3d_f64::math::{Pose as PPose, Rotation, Vector};
 use parry3d_f64::query;
-use parry3d_f64::shape::{Capsule, Cuboid, Shape};
+use parry3d_f64::shape::{Capsule, Cuboid, Cylinder, Shape};
 
 /// A pose as parry3d's.
 pub fn to_parry(p: &Isometry3<f64>) -> PPose {
@@ -30,6 +30,17 @@ pub fn signed_distance(p1: &PPose, s1: &dyn Shape, p2: &PPose, s2: &dyn Shape) -
             _ => 0.0,
         },
     }
+}
+
+/// The cylinder with flat ends at `a` and `b` and `radius` as parry3d's (which stands on its
+/// y axis, centred on the origin), with its pose.
+pub fn cylinder(a: &Vector3<f64>, b: &Vector3<f64>, radius: f64) -> (PPose, Cylinder) {
+    let axis = b - a;
+    let rotation = UnitQuaternion::rotation_between(&Vector3::y(), &axis).unwrap_or_else(|| {
+        UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI)
+    });
+    let centre = Isometry3::from_parts(Translation3::from((a + b) / 2.0), rotation);
+    (to_parry(&centre), Cylinder::new(axis.norm() / 2.0, radius))
 }
 
 /// How far (mm) two footprints must overlap for one box to stand on the other.
@@ -112,6 +123,18 @@ impl Solid {
             &Cuboid::new(to_vector(&self.half)),
             &PPose::IDENTITY,
             &Capsule::new(to_vector(a), to_vector(b), radius),
+        )
+    }
+
+    /// The distance to the cylinder with flat ends at `a` and `b` and `radius`, negative by
+    /// the depth when they overlap, mm.
+    pub fn distance_to_cylinder(&self, a: &Vector3<f64>, b: &Vector3<f64>, radius: f64) -> f64 {
+        let (pose, shape) = cylinder(a, b, radius);
+        signed_distance(
+            &to_parry(&self.centre),
+            &Cuboid::new(to_vector(&self.half)),
+            &pose,
+            &shape,
         )
     }
 

@@ -29,7 +29,7 @@ pub use ik::{
 };
 pub use jacobian::{DAMPING_THRESHOLD, DampedVelocities, MAX_DAMPING, Twist};
 pub use model::{
-    CollisionModel, DOF, DhLink, JointLimits, Joints, LIMIT_TOLERANCE, LinkShape,
+    CollisionModel, DOF, DhLink, JointLimits, Joints, LIMIT_TOLERANCE, LinkKind, LinkShape,
     MAX_FULL_TURN_JOINTS, Robot, RobotError, SuctionCup,
 };
 pub use reach::{GridPlane, Nearest, Reach, ReachBall, Wanted};

@@ -79,8 +79,20 @@ pub struct SuctionCup {
     pub max_gap: f64,
 }
 
-/// A capsule around part of the arm: the segment from `a` to `b` (mm, in DH frame `frame`),
-/// thickened by `radius`.
+/// The kind of solid around part of the arm.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LinkKind {
+    /// The segment from `a` to `b` swept by a ball of the radius: round ends.
+    Capsule,
+    /// A cylinder of the radius with flat ends at `a` and `b`: a column standing on the table.
+    Cylinder,
+}
+
+/// A solid around part of the arm: the segment from `a` to `b` (mm, in DH frame `frame`),
+/// thickened by `radius` into a capsule or a cylinder (`kind`).
+///
+/// The radii are data of the robot model, not facts of the code: measured numbers replace
+/// the guessed ones in the one table that holds them (`src/robot/zju1.rs` for the ZJU-I).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LinkShape {
     /// What it is, for messages: `forearm`, `suction cup`.
@@ -91,8 +103,10 @@ pub struct LinkShape {
     pub a: [f64; 3],
     /// The other end.
     pub b: [f64; 3],
-    /// Radius, mm: conservative, so the capsule contains the part.
+    /// Radius, mm: conservative, so the solid contains the part.
     pub radius: f64,
+    /// Capsule or cylinder.
+    pub kind: LinkKind,
 }
 
 /// The arm's shape for collision checks: link capsules, which pairs of them can touch (links
@@ -106,6 +120,8 @@ pub struct CollisionModel {
     pub pairs: Vec<(usize, usize)>,
     /// Links a carried block is not checked against (the cup it hangs from).
     pub holds: Vec<usize>,
+    /// Links the stick to a `tool` point is checked against (not the cup it starts at).
+    pub tool_pairs: Vec<usize>,
     /// Radius of the stick from the flange to the tool point when a `tool` offset is set, mm.
     pub tool_radius: f64,
 }

@@ -9,7 +9,7 @@ use std::time::Duration;
 
 use nalgebra::Isometry3;
 
-use crate::collision::Collider;
+use crate::collision::{Collider, Presses};
 use crate::lang::mission::Scene;
 use crate::link::{Link, Received};
 use crate::protocol::{
@@ -95,6 +95,8 @@ struct Stream {
 pub struct Device {
     robot: Robot,
     collider: Collider,
+    /// The presses of the cup onto blocks under way, across setpoints.
+    presses: Presses,
     world: World,
     config: Config,
     link: Link,
@@ -143,6 +145,7 @@ impl Device {
         Device {
             robot: robot.clone(),
             collider: Collider::new(robot, scene),
+            presses: Presses::default(),
             world: World::new(scene),
             config,
             link: Link::new(),
@@ -524,9 +527,13 @@ impl Device {
             world.switch_suction(sp.suction, &flange, self.robot.suction());
         }
         let held = world.held.map(|h| h.block);
-        let probe = self
-            .collider
-            .probe(&q, &Isometry3::identity(), &world.blocks, held);
+        let probe = self.collider.probe_pressing(
+            &q,
+            &Isometry3::identity(),
+            &world.blocks,
+            held,
+            &mut self.presses,
+        );
         if let Some(hit) = probe.hits.first() {
             // The arm stops short of the contact, where it was, as for a limit.
             let report = Report {

@@ -7,42 +7,42 @@
 //!    than the acceleration limit allows); the worst finding per statement is reported, with
 //!    the time. Every `moveL` sample is checked against its ideal pose (deviation and
 //!    orientation error) and its IK branch.
-//! 2. Collisions are probed by conservative advancement: after a probe finds clearance `c`, no
-//!    point of the arm can close it before `c / v` seconds, `v` bounding how fast any point moves
-//!    in that segment (its joints' peak speeds times their lever arms, doubled for two moving
-//!    links), so the next probe is that far on, and never more than [`SAMPLE_PERIOD`] once
-//!    within [`NEAR`] of contact. Blocks are picked up and set down as the course simulator
+//! 2. Collisions are probed by conservative advancement (`collisions.rs`): after a probe finds
+//!    the arm `m` mm from any hit, the next probe is where the fastest point of the arm could
+//!    first have moved `m`, down to steps in which no point moves more than [`RESOLUTION`];
+//!    the deepest overlap of a motion is refined by a golden-section search. Blocks are picked
+//!    up and set down as the course simulator
 //!    does ([`crate::world`]).
-
-use crate::collision::{Against, Collider, Contact, Nearest, Probe};
-use nalgebra::Isometry3;
 
 use crate::diagnostic::short;
 use crate::diagnostic::{Code, Diagnostic, Diagnostics};
 use crate::geometry::rad_to_deg;
-use crate::lang::mission::{InstructionKind, Mission};
+use crate::lang::mission::Mission;
 use crate::plan::line::LineProfile;
 use crate::plan::spline::JointState;
-use crate::plan::trajectory::{EventKind, Motion, Segment, Trajectory};
-use crate::robot::{DOF, Joints, Robot, Singularities};
+use crate::plan::trajectory::{Motion, Trajectory};
+use crate::robot::{Joints, Robot, Singularities};
 use crate::state::ArmState;
 use crate::world::World;
 
+mod collisions;
 mod sampling;
 
+pub use collisions::{MIN_PROBE_STEP, RESOLUTION, point_speed_bound};
+use collisions::{Peak, collisions};
 pub use sampling::MAX_STEP;
 use sampling::{Allowance, Samples};
 
 /// Sampling period of the dense checks, s.
 pub const SAMPLE_PERIOD: f64 = 1e-3;
 
-/// Within this clearance (mm) collision probes come every [`SAMPLE_PERIOD`], or as often as
-/// no point of the arm moves more than [`NEAR_TRAVEL`] between them when it moves slowly.
-pub const NEAR: f64 = 2.0;
-
-/// Within [`NEAR`], the farthest any point of the arm moves between two probes, mm, unless
-/// that is closer than one [`SAMPLE_PERIOD`].
+/// Around the lowest clearance found, the farthest any point of the arm moves between two of
+/// the probes that look for it again, mm, unless that is closer than one [`SAMPLE_PERIOD`].
 pub const NEAR_TRAVEL: f64 = 0.05;
+
+/// The share of a joint's acceleration limit by which its acceleration may exceed the largest
+/// sampled one between samples: far more than the jerk adds within half a sample period.
+const ACCELERATION_SLACK: f64 = 0.05;
 
 /// The most samples and probes the dense checks take for one mission: about 10 s of work on
 /// one core. A mission that would need more is refused (`arm::too-large`).
@@ -103,13 +103,6 @@ pub struct Report {
     pub world: Option<World>,
 }
 
-/// The first contact of a motion and when it happened (s).
-#[derive(Clone, Debug)]
-struct Hit {
-    contact: Contact,
-    time: f64,
-}
-
 /// The worst of something per instruction: `(amount, message, time)`.
 type Worst = Vec<Option<(f64, String, f64)>>;
 
@@ -128,6 +121,7 @@ pub fn verify(
     let mut worst_limit: Worst = vec![None; n];
     let mut worst_line: Worst = vec![None; n];
     let mut speeds = vec![Joints::zeros(); trajectory.segments.len()];
+    let mut accelerations = vec![Joints::zeros(); trajectory.segments.len()];
     // The last sample of a motion, across segment joins (events between motions are skipped).
     let mut previous: Option<(f64, JointState)> = None;
     let allowance = Allowance::new(robot);
@@ -154,6 +148,9 @@ pub fn verify(
             );
             for (peak, qd) in speeds[k].iter_mut().zip(state.qd.iter()) {
                 *peak = peak.max(qd.abs());
+            }
+            for (peak, qdd) in accelerations[k].iter_mut().zip(state.qdd.iter()) {
+                *peak = peak.max(qdd.abs());
             }
             if seg.duration > 0.0 {
                 if let Some(jump) = jump(robot, previous.as_ref(), time, &state) {
@@ -184,6 +181,11 @@ pub fn verify(
             for (j, peak) in speeds[k].iter_mut().enumerate() {
                 *peak += allowance.velocity_slack(j);
             }
+            // And its acceleration: by what the jerk adds within half a sample period, far
+            // less than this share of the limit.
+            for (peak, l) in accelerations[k].iter_mut().zip(robot.limits()) {
+                *peak += ACCELERATION_SLACK * l.max_acceleration;
+            }
         }
         work += samples.taken;
         report.peak_velocity_ratio = report.peak_velocity_ratio.max(report.peaks[k].velocity);
@@ -197,7 +199,10 @@ pub fn verify(
         mission,
         robot,
         start,
-        &speeds,
+        &Peak {
+            speeds: &speeds,
+            accelerations: &accelerations,
+        },
         work,
         &mut report,
     );
@@ -430,221 +435,12 @@ fn at(
         .called_from(&instruction.calls)
 }
 
-/// How far from joint `i`'s axis any part of the arm beyond it can be (mm), counting the
-/// links, a tool offset and a carried block: the lever arm for bounding point speeds.
-fn lever_arms(robot: &Robot, tool: &Isometry3<f64>, block: f64) -> [f64; DOF] {
-    let dh = robot.dh();
-    let widest = robot
-        .collision()
-        .links
-        .iter()
-        .map(|l| l.radius)
-        .fold(0.0, f64::max);
-    let extra = tool.translation.vector.norm() + block + widest;
-    std::array::from_fn(|i| {
-        dh[i].a.abs()
-            + dh[i + 1..]
-                .iter()
-                .map(|l| l.a.abs() + l.d.abs())
-                .sum::<f64>()
-            + extra
-    })
-}
-
-/// The collision pass.
-fn collisions(
-    trajectory: &Trajectory,
-    mission: &Mission,
-    robot: &Robot,
-    start: &ArmState,
-    speeds: &[Joints],
-    work: usize,
-    report: &mut Report,
-) {
-    // Without a collision model there is nothing to probe, but the world still follows the
-    // suction: the plan's end state comes from here.
-    let mut probing = !robot.collision().links.is_empty();
-    let obstacles = Collider::new(robot, &mission.scene);
-    let mut world = start.world.clone();
-    // Whether the world has changed since the last probe (nothing probed yet counts as changed).
-    let mut changed = true;
-    let mut first_hit: Vec<Option<(f64, Hit)>> = vec![None; mission.instructions.len()];
-    let largest_block = mission
-        .scene
-        .blocks
-        .iter()
-        .map(|b| b.size.norm())
-        .fold(0.0, f64::max);
-    for (k, seg) in trajectory.segments.iter().enumerate() {
-        if probing && work + report.probes > MAX_WORK {
-            // The world is still followed to the end; the arm is no longer probed.
-            report
-                .diagnostics
-                .push(too_much_work(mission, seg.instruction));
-            probing = false;
-        }
-        let tool = seg.tool;
-        let arms = lever_arms(robot, &tool, largest_block);
-        // Two moving parts can close on each other at the sum of their speeds.
-        let bound = 2.0 * (0..DOF).map(|j| speeds[k][j] * arms[j]).sum::<f64>() * 1.05;
-        // Near contact: a probe every sample period, or further apart when no point can move
-        // more than `NEAR_TRAVEL` in between.
-        let near_step = if bound > 0.0 {
-            (NEAR_TRAVEL / bound).max(SAMPLE_PERIOD)
-        } else {
-            SAMPLE_PERIOD
-        };
-        // A statement that takes no time leaves the arm where the last probe saw it: it needs a
-        // probe of its own only when a switch of the suction has changed the world since.
-        let seen = seg.duration <= 0.0 && !changed;
-        if probing && !seen {
-            changed = false;
-            // The margin to a hit, the nearest distance, and whether it is the lowest so far.
-            let mut probe_at = |t: f64, report: &mut Report| -> (f64, f64, bool) {
-                let q = seg.sample(t).q;
-                world.carry(&robot.flange(&q));
-                let held = world.held.map(|h| h.block);
-                let probe: Probe = obstacles.probe(&q, &tool, &world.blocks, held);
-                report.probes += 1;
-                let time = seg.start + t;
-                let mut lowest = false;
-                let mut nearest = f64::INFINITY;
-                if let Some(Nearest { distance, between }) = probe.nearest {
-                    nearest = distance;
-                    if report
-                        .min_clearance
-                        .as_ref()
-                        .is_none_or(|c| distance < c.mm)
-                    {
-                        lowest = true;
-                        report.min_clearance = Some(Clearance {
-                            mm: distance,
-                            between,
-                            time,
-                            instruction: seg.instruction,
-                        });
-                    }
-                }
-                if let Some(contact) = probe.hits.into_iter().next() {
-                    // The first contact says where; the deepest says how bad.
-                    match &mut first_hit[seg.instruction] {
-                        Some((deepest, _)) => *deepest = deepest.max(contact.depth),
-                        none => *none = Some((contact.depth, Hit { contact, time })),
-                    }
-                }
-                (probe.margin, nearest, lowest)
-            };
-            let mut t = 0.0;
-            let mut times = Vec::new();
-            // Which of `times` found the lowest clearance so far, if one in this segment did.
-            let mut lowest = None;
-            loop {
-                let (margin, _, is_lowest) = probe_at(t, report);
-                if is_lowest {
-                    lowest = Some(times.len());
-                }
-                times.push(t);
-                if t >= seg.duration {
-                    break;
-                }
-                let step = if bound > 0.0 {
-                    ((margin - NEAR) / bound).max(near_step)
-                } else {
-                    f64::INFINITY
-                };
-                t = (t + step).min(seg.duration);
-            }
-            // Probes far from everything are sparse; between the neighbours of the one with the
-            // lowest clearance, look again as densely as near contact, so that the reported
-            // minimum is the one the arm really comes to. Where the clearance is well above the
-            // lowest, no point can close the difference before the next probe. (A hold has
-            // nothing to look for: its clearance does not change.)
-            if let (Some(i), true) = (lowest, bound > 0.0) {
-                let from = times[i.saturating_sub(1)];
-                let to = times[(i + 1).min(times.len() - 1)];
-                let mut t = from + near_step;
-                while t < to {
-                    let (_, nearest, _) = probe_at(t, report);
-                    let best = report.min_clearance.as_ref().map_or(nearest, |c| c.mm);
-                    t += ((nearest - best) / bound).max(near_step);
-                }
-            }
-        }
-        // An event happens after the arm has been probed where it is (which also probes the
-        // start of a mission that begins with one).
-        changed |= switch(trajectory, seg, robot, &mut world);
-    }
-    let end = trajectory.sample(trajectory.duration()).state.q;
-    world.carry(&robot.flange(&end));
-    report.world = Some(world);
-    report_hits(first_hit, mission, report);
-}
-
-/// Carries out a suction switch at the start of `seg`, if it has one: whether it had.
-fn switch(trajectory: &Trajectory, seg: &Segment, robot: &Robot, world: &mut World) -> bool {
-    let event = seg.event.and_then(|e| trajectory.events.get(e));
-    let Some(EventKind::Suction(on)) = event.map(|e| &e.kind) else {
-        return false;
-    };
-    let flange = robot.flange(&seg.sample(0.0).q);
-    world.switch_suction(*on, &flange, robot.suction());
-    true
-}
-
-/// One collision error per instruction: where it first touched, and how deep it went.
-fn report_hits(first_hit: Vec<Option<(f64, Hit)>>, mission: &Mission, report: &mut Report) {
-    for (i, hit) in first_hit.into_iter().enumerate() {
-        let Some((deepest, Hit { contact, time })) = hit else {
-            continue;
-        };
-        let (a, b) = &contact.between;
-        let how = if deepest >= 0.05 {
-            format!(", up to {deepest:.1} mm deep")
-        } else {
-            String::new()
-        };
-        let help = match contact.against {
-            Against::Table => "raise the target or the path over the table".to_string(),
-            Against::Obstacle | Against::Block => {
-                format!("pass round the {b} with `via` points or higher, or move the target")
-            }
-            Against::Arm => "reach the target in another configuration (`conf`), or pass \
-                             through joint positions clear of each other with `via`"
-                .to_string(),
-        };
-        let label = match mission.instructions[i].kind {
-            InstructionKind::Move(_) => "during this motion",
-            InstructionKind::Wait(_) => "while the arm waits here",
-            _ => "here",
-        };
-        report.diagnostics.push(at(
-            mission,
-            i,
-            Code::Collision,
-            format!("the {a} hits the {b} at t = {time:.3} s{how}"),
-            label.to_string(),
-            help,
-        ));
-    }
-}
-
-/// A bound on how fast any point of the arm (with this tool and a block of this diagonal) can
-/// move when each joint moves at most at `qd_peak`, mm/s: the bound conservative advancement
-/// relies on.
-pub fn point_speed_bound(
-    robot: &Robot,
-    qd_peak: &Joints,
-    tool: &Isometry3<f64>,
-    block: f64,
-) -> f64 {
-    let arms = lever_arms(robot, tool, block);
-    (0..DOF).map(|j| qd_peak[j].abs() * arms[j]).sum::<f64>()
-}
-
 #[cfg(test)]
 mod tests {
     use std::path::Path;
     use std::sync::Arc;
+
+    use nalgebra::Isometry3;
 
     use super::*;
     use crate::lang::{MemoryLoader, load_source};

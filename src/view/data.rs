@@ -80,6 +80,9 @@ pub struct Capsule {
     pub b: [f64; 3],
     /// Radius, mm.
     pub radius: f64,
+    /// A cylinder with flat ends (the base column) rather than a capsule.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub flat: bool,
 }
 
 /// The table: the half-space below `z`, drawn as a square.

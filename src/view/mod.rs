@@ -128,6 +128,7 @@ fn build(
                     a: l.a,
                     b: l.b,
                     radius: l.radius,
+                    flat: l.kind == crate::robot::LinkKind::Cylinder,
                 })
                 .collect(),
         },
@@ -232,6 +233,7 @@ fn stick(robot: &Robot, tool: &Isometry3<f64>) -> Option<Capsule> {
         a: [0.0; 3],
         b: data::point(&end.coords),
         radius,
+        flat: false,
     })
 }
 
