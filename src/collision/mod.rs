@@ -261,17 +261,8 @@ impl Collider {
                 continue;
             }
             let a = &moving[i];
-            let distance = match (other, pair.1) {
-                (Other::Moving(j), _) => a.distance_to(&moving[j]),
-                (Other::Block(j), _) => a.distance_to(&standing[j]),
-                // The table is the half-space below its top: exact from the lowest point.
-                (Other::World, Thing::Table) => a.bottom() - self.table.unwrap_or(0.0),
-                (Other::World, Thing::Obstacle(j)) => {
-                    let o = &self.obstacles[j];
-                    let (pose, shape) = a.parry();
-                    signed_distance(&pose, shape.as_ref(), &o.pose, &o.cuboid)
-                }
-                (Other::World, _) => continue,
+            let Some(distance) = self.measure(a, other, pair.1, &moving, &standing) else {
+                continue;
             };
             let (left, hit) = match rule {
                 Rule::Apart => (distance, distance <= 0.0),
@@ -279,7 +270,7 @@ impl Collider {
                 Rule::Press(_) if distance >= 0.0 => (distance, false),
                 Rule::Press(_) => {
                     let slide = match other {
-                        Other::Block(j) => self.slide(a, &standing[j], presses, &mut pressing),
+                        Other::Block(j) => slide(a, &standing[j], presses, &mut pressing),
                         _ => 0.0,
                     };
                     (
@@ -320,37 +311,28 @@ impl Collider {
         probe
     }
 
-    /// How far the cup has slid across `block`'s face since its press began, perpendicular to
-    /// its own axis, mm; records the press in `now` (begun here when `before` has none).
-    fn slide(&self, cup: &Placed, block: &Placed, before: &Presses, now: &mut Presses) -> f64 {
-        let (Thing::Block(k), Geometry::Capsule { a, b, radius }, Geometry::Cuboid { frame, .. }) =
-            (block.thing, &cup.geometry, &block.geometry)
-        else {
-            return 0.0;
-        };
-        let Some(axis) = (b - a).try_normalize(1e-12) else {
-            return 0.0;
-        };
-        let tip = frame.inverse_transform_point(&Point3::from(b + axis * *radius));
-        let start = before
-            .started
-            .iter()
-            .find(|(j, _)| *j == k)
-            .map_or(tip.coords, |(_, start)| *start);
-        let moved = tip.coords - start;
-        let along = frame.inverse_transform_vector(&axis);
-        let slide = (moved - along * moved.dot(&along)).norm();
-        // A slide is reported once, where it passes the allowance: from there on the press is
-        // measured afresh (lifting the cup off afterwards is no second collision).
-        now.started.push((
-            k,
-            if slide > PRESS_SLIDE {
-                tip.coords
-            } else {
-                start
-            },
-        ));
-        slide
+    /// The signed distance from the moving part `a` to the other member of its pair (none
+    /// for a pair that names nothing measurable).
+    fn measure(
+        &self,
+        a: &Placed,
+        other: Other,
+        thing: Thing,
+        moving: &[Placed],
+        standing: &[Placed],
+    ) -> Option<f64> {
+        Some(match (other, thing) {
+            (Other::Moving(j), _) => a.distance_to(&moving[j]),
+            (Other::Block(j), _) => a.distance_to(&standing[j]),
+            // The table is the half-space below its top: exact from the lowest point.
+            (Other::World, Thing::Table) => a.bottom() - self.table.unwrap_or(0.0),
+            (Other::World, Thing::Obstacle(j)) => {
+                let o = &self.obstacles[j];
+                let (pose, shape) = a.parry();
+                signed_distance(&pose, shape.as_ref(), &o.pose, &o.cuboid)
+            }
+            (Other::World, _) => return None,
+        })
     }
 
     /// Every pair that could touch, with a lower bound on its distance: `(bound, pair, the
@@ -402,6 +384,39 @@ impl Collider {
             Thing::Obstacle(k) => format!("obstacle `{}`", self.obstacles[k].name),
         }
     }
+}
+
+/// How far the cup has slid across `block`'s face since its press began, perpendicular to
+/// its own axis, mm; records the press in `now` (begun here when `before` has none).
+fn slide(cup: &Placed, block: &Placed, before: &Presses, now: &mut Presses) -> f64 {
+    let (Thing::Block(k), Geometry::Capsule { a, b, radius }, Geometry::Cuboid { frame, .. }) =
+        (block.thing, &cup.geometry, &block.geometry)
+    else {
+        return 0.0;
+    };
+    let Some(axis) = (b - a).try_normalize(1e-12) else {
+        return 0.0;
+    };
+    let tip = frame.inverse_transform_point(&Point3::from(b + axis * *radius));
+    let start = before
+        .started
+        .iter()
+        .find(|(j, _)| *j == k)
+        .map_or(tip.coords, |(_, start)| *start);
+    let moved = tip.coords - start;
+    let along = frame.inverse_transform_vector(&axis);
+    let slide = (moved - along * moved.dot(&along)).norm();
+    // A slide is reported once, where it passes the allowance: from there on the press is
+    // measured afresh (lifting the cup off afterwards is no second collision).
+    now.started.push((
+        k,
+        if slide > PRESS_SLIDE {
+            tip.coords
+        } else {
+            start
+        },
+    ));
+    slide
 }
 
 /// The second member of a pair, for measuring.

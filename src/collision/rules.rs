@@ -25,8 +25,7 @@ impl Rule {
     pub(super) fn allowance(self) -> f64 {
         match self {
             Rule::Apart => 0.0,
-            Rule::Rests(depth) => depth,
-            Rule::Press(depth) => depth,
+            Rule::Rests(depth) | Rule::Press(depth) => depth,
         }
     }
 }
