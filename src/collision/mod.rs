@@ -1,14 +1,16 @@
-//! Distances between the arm (link capsules, a tool stick, a carried block) and the table, the
-//! scene's obstacles, the blocks standing in it, and itself.
+//! Distances between the arm (the base cylinder, link capsules, a tool stick, a carried block)
+//! and the table, the scene's obstacles, the blocks standing in it, and itself.
 //!
 //! Capsule against capsule is the distance of their segments less the radii (parry3d's
 //! closed-form segment query, far faster than its general GJK), and anything against the table
-//! is its lowest point's height above it, exact for a half-space. Pairs with a box in them
-//! (blocks, obstacles) go to parry3d's general queries.
+//! is its lowest point's height above it, exact for a half-space. Pairs with a box or the base
+//! cylinder in them go to parry3d's general queries.
 //!
 //! Some contact is the task itself: the carried block set down on the table or on another
-//! block, the cup pressed onto a block to take it. Those pairs may touch, up to a small depth,
-//! and do not count towards the clearance; every other pair is a collision when it touches.
+//! block, the cup pressed onto a block to take it (straight down and up: a press that slides
+//! across the face is a hit, which [`Presses`] keeps track of across probes). Those pairs may
+//! touch, up to a small depth, and do not count towards the clearance; every other pair is a
+//! collision when it touches.
 //!
 //! Every shape gets a bounding sphere and box; a pair is only measured exactly when their lower
 //! bound on its distance could matter, so the minimum over all pairs is exact while far pairs

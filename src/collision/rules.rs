@@ -50,7 +50,9 @@ impl Collider {
 
     /// How a pair may touch: the carried block rests on the table, on blocks and on
     /// obstacles, a tool's tip touches them, and the cup, pointing down onto a block's top
-    /// face, presses onto it as far as it can take a block. The base column may stand against
+    /// face, presses onto it as far as it can take a block (while it slides no more than
+    /// [`super::PRESS_SLIDE`] across the face: the probe keeps that count). A tool stick lies
+    /// on the top face of the block the cup holds. The base column may stand against
     /// what stands beside it (the scene check reports anything inside it); its distance to
     /// what never moves says nothing about the motion, so it is no clearance. Nothing else
     /// touches.
