@@ -17,7 +17,7 @@ use std::path::{Path, PathBuf};
 
 use armscript::lang::{Loader, load};
 use armscript::pipeline::run_loaded;
-use armscript::plan::trajectory::{EventKind, Trajectory};
+use armscript::plan::trajectory::{EventKind, Motion, Trajectory};
 use armscript::robot::{DOF, Joints, LinkKind, Robot};
 use armscript::state::ArmState;
 use armscript::world::{BlockState, World};
@@ -431,6 +431,10 @@ fn scan(path: &Path, accepted: bool) -> Excess {
         };
         let mut t = 0.0;
         let mut close = at(t, &mut world, false) < CLOSE;
+        if let Motion::Hold(_) = seg.motion {
+            // Still: what holds at its start holds throughout (a wait may last days).
+            t = seg.duration;
+        }
         while t < seg.duration {
             let next = (t + 1e-3).min(seg.duration);
             let far = at(next, &mut world, false) >= CLOSE;
