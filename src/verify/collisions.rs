@@ -417,3 +417,52 @@ fn report_hits(first_hit: Vec<Option<(f64, Hit)>>, mission: &Mission, report: &m
         ));
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn no_step_lets_a_point_travel_further_than_the_margin() {
+        let robot = Robot::zju1();
+        let arms = lever_arms(&robot, &Isometry3::identity(), 52.0);
+        // A fixed pseudo-random walk over speeds, accelerations and margins.
+        let mut seed = 11_u64;
+        let mut next = move || {
+            seed = seed
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..5000 {
+            let peak = Joints::from_fn(|_, _| next() * 1.8);
+            let qd = Joints::from_fn(|j, _| peak[j] * (2.0 * next() - 1.0));
+            let acceleration = Joints::from_fn(|_, _| next() * 9.0);
+            let speeds = Speeds {
+                arms,
+                peak,
+                acceleration,
+            };
+            let margin = 10.0_f64.powf(4.0 * next() - 3.0);
+            for factor in [1.0, 2.0] {
+                let h = speeds.step(&qd, margin, factor);
+                assert!(h >= MIN_PROBE_STEP);
+                let m = margin.max(RESOLUTION);
+                let mut speed = 0.0;
+                let mut gain = 0.0;
+                for j in 0..DOF {
+                    speed += qd[j].abs() * arms[j] * factor;
+                    gain += acceleration[j] * arms[j] * factor;
+                }
+                // Whichever bound the step came from holds: the travel at the probe's speed
+                // growing with the peak acceleration, or at the segment's peak speed.
+                let local = speed * h + gain * h * h / 2.0;
+                let whole = factor * speeds.peak() * h;
+                assert!(
+                    local.min(whole) <= m * (1.0 + 1e-9) || h <= MIN_PROBE_STEP,
+                    "{h} s travels {local} and {whole} mm for a margin of {m} mm"
+                );
+            }
+        }
+    }
+}
