@@ -779,8 +779,9 @@ fn every_lab_task_block_is_set_down_where_the_script_expects() {
     let report = outcome.report.expect("a report");
     let clearance = report.min_clearance.expect("a clearance");
     assert!(clearance.mm > 5.0, "{clearance:?}");
+    // About 29 s of motion, most of it sampled every millisecond.
     assert!(
-        report.probes > 100 && report.samples > 30_000,
+        report.probes > 100 && report.samples > 25_000,
         "{} probes, {} samples",
         report.probes,
         report.samples

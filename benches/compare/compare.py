@@ -2,9 +2,9 @@
 """How close `arm plan` comes to the time-optimal references: ruckig for joint moves, toppra
 for lines. A comparison for docs/planning.md, never part of the product or of `cargo test`.
 
-    python3 -m venv /tmp/venv && /tmp/venv/bin/pip install ruckig toppra
+    python3 -m venv /tmp/venv && /tmp/venv/bin/pip install ruckig toppra numpy scipy
     cargo build --release
-    /tmp/venv/bin/python benches/compare/compare.py [--cases 200] [--seed 1]
+    /tmp/venv/bin/python benches/compare/compare.py [--cases 200] [--seed 1] [--only fly]
 
 Joint moves: random rest-to-rest moves within the joint limits, planned by `arm plan` and by
 ruckig under the same per-joint speed, acceleration and jerk limits. Ruckig's time
@@ -15,6 +15,13 @@ Lines: random `moveL`s in the workspace with the linear caps lifted so that the 
 `arm plan --csv` gives the joint path each line follows; toppra times the same path under the
 joints' speed and acceleration limits, without jerk. With a jerk limit so high it never binds,
 the two solve the same problem; with the default jerk the gap is the cost of smoothness.
+
+Fly chains: random chains of 3 to 5 `moveJ`s with `fly` on every intermediate point, from
+rest to rest. The reference times each piece with ruckig (time-synchronized) from (point,
+velocity, acceleration 0) to the next, the passing velocities chosen by derivative-free
+optimizers (Powell from rest and from a guess, then Nelder-Mead from the better) over the
+chain's total time. Also the same chain without `fly` (stop and go); reported: the ratio to
+the reference and how many chains were slower than stop and go.
 
 The arm's limits and the default jerk are read from the sources (src/robot/zju1.rs,
 src/lang/mission.rs), their one home, not copied here.
@@ -187,6 +194,99 @@ def lines(rng, cases, jerk):
     return ratios
 
 
+def ruckig_piece(start, end, v0, v1):
+    """ruckig's time-synchronized duration from (start, v0, 0) to (end, v1, 0) (rad, rad/s), or
+    None when it finds none."""
+    from ruckig import InputParameter, Result, Ruckig, Trajectory
+
+    otg = Ruckig(6)
+    inp = InputParameter(6)
+    inp.current_position = list(start)
+    inp.target_position = list(end)
+    inp.current_velocity = list(v0)
+    inp.target_velocity = list(v1)
+    inp.current_acceleration = inp.target_acceleration = [0.0] * 6
+    inp.max_velocity = [math.radians(V)] * 6
+    inp.max_acceleration = [math.radians(A)] * 6
+    inp.max_jerk = [math.radians(J)] * 6
+    trajectory = Trajectory(6)
+    try:
+        result = otg.calculate(inp, trajectory)
+    except RuntimeError:
+        return None
+    if result not in (Result.Working, Result.Finished):
+        return None
+    return trajectory.duration
+
+
+def reference_chain(points):
+    """The reference's best total over passing velocities (rad/s), each piece ruckig's."""
+    import numpy as np
+    from scipy.optimize import minimize
+
+    q = [[math.radians(v) for v in p] for p in points]
+    inner = len(q) - 2
+    vmax = math.radians(V)
+
+    def total(x):
+        x = np.clip(x, -vmax, vmax)
+        vs = [[0.0] * 6] + [list(x[6 * k : 6 * k + 6]) for k in range(inner)] + [[0.0] * 6]
+        t = 0.0
+        for k in range(len(q) - 1):
+            d = ruckig_piece(q[k], q[k + 1], vs[k], vs[k + 1])
+            if d is None:
+                return 1e6
+            t += d
+        return t
+
+    # A guess: joints moving the same way on both sides pass at half their speed limit.
+    guess = []
+    for k in range(1, len(q) - 1):
+        for j in range(6):
+            a, b = q[k][j] - q[k - 1][j], q[k + 1][j] - q[k][j]
+            guess.append(0.5 * vmax * math.copysign(1.0, a) if a * b > 0 else 0.0)
+    bounds = [(-vmax, vmax)] * (6 * inner)
+    best = None
+    for x0 in (np.zeros(6 * inner), np.array(guess)):
+        r = minimize(total, x0, method="Powell", bounds=bounds, options={"maxfev": 4000, "xtol": 1e-4})
+        if best is None or r.fun < best.fun:
+            best = r
+    polish = minimize(total, best.x, method="Nelder-Mead", options={"maxfev": 4000, "xatol": 1e-5, "fatol": 1e-7})
+    return min(best.fun, polish.fun, total(np.zeros(6 * inner)))
+
+
+def chain_duration(points, fly):
+    """`arm plan`'s duration of the chain through `points`, from rest at the first."""
+    tail = " fly" if fly else ""
+    script = f"jerk joint {J}deg/s^3\nmoveJ {joints(points[0])}\n"
+    for k, p in enumerate(points[1:], start=1):
+        script += f"moveJ {joints(p)}{tail if k + 1 < len(points) else ''}\n"
+    report = plan(script)
+    segments = [s for s in report.get("segments", []) if s["kind"] == "moveJ"]
+    if len(segments) != len(points):
+        return None
+    return sum(s["duration_s"] for s in segments[1:])
+
+
+def fly_chains(rng, cases):
+    ratios, slower, skipped, vs_stop = [], 0, 0, []
+    while len(ratios) < cases:
+        moves = rng.randint(3, 5)
+        points = [[round(rng.uniform(lo * 0.9, hi * 0.9), 3) for lo, hi in RANGES] for _ in range(moves + 1)]
+        ours, stop = chain_duration(points, True), chain_duration(points, False)
+        if ours is None or stop is None:
+            skipped += 1
+            continue
+        reference = reference_chain(points)
+        ratios.append(ours / reference)
+        vs_stop.append(ours / stop)
+        if ours > stop * (1 + 1e-9):
+            slower += 1
+    print(f"  chains slower than stop and go: {slower} of {len(ratios)}; not planned (left out): {skipped}")
+    summary("fly chains vs stop and go (arm's own)", vs_stop)
+    return ratios
+
+
 def summary(name, ratios):
     ratios = sorted(ratios)
     median = ratios[len(ratios) // 2]
@@ -200,18 +300,25 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cases", type=int, default=200)
     parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--only", choices=["joints", "lines", "fly"], help="one comparison only")
     args = parser.parse_args()
     if not ARM.exists():
         sys.exit("build first: cargo build --release")
     rng = random.Random(args.seed)
     print(f"limits: {V} deg/s, {A} deg/s^2, default jerk {J} deg/s^3; ratio = arm / reference")
-    time_sync, phase_sync = joint_moves(rng, args.cases, J)
-    summary("moveJ vs ruckig, time-synchronized (the optimum)", time_sync)
-    summary("moveJ vs ruckig, phase-synchronized (straight in joints)", phase_sync)
-    free = 1e9
-    print()
-    summary("moveL, jerk not binding, vs toppra (same problem)", lines(rng, args.cases, free))
-    summary(f"moveL, jerk {J:g} deg/s^3, vs toppra (no jerk limit)", lines(rng, args.cases, J))
+    if args.only in (None, "joints"):
+        time_sync, phase_sync = joint_moves(rng, args.cases, J)
+        summary("moveJ vs ruckig, time-synchronized (the optimum)", time_sync)
+        summary("moveJ vs ruckig, phase-synchronized (straight in joints)", phase_sync)
+    if args.only in (None, "lines"):
+        free = 1e9
+        print()
+        summary("moveL, jerk not binding, vs toppra (same problem)", lines(rng, args.cases, free))
+        summary(f"moveL, jerk {J:g} deg/s^3, vs toppra (no jerk limit)", lines(rng, args.cases, J))
+    if args.only in (None, "fly"):
+        print()
+        # Its own generator, so that the chains do not depend on which comparisons ran before.
+        summary("fly chains of 3-5 moveJ vs ruckig per piece, best passing velocities", fly_chains(random.Random(args.seed), args.cases))
 
 
 if __name__ == "__main__":

@@ -1,13 +1,16 @@
 //! Runs of joint moves: consecutive `moveJ`s of a chain (with their `via` points), timed
 //! between the lines next to them or from rest to rest. A lone rest-to-rest move without
-//! `via` is one synchronized S-curve; any other run is one spline through every point, its
-//! piece durations first guesses scaled by the smallest factor that keeps every joint within
-//! its limits.
+//! `via` is one synchronized S-curve; any other run flies through every point, each piece
+//! timed jerk-limited per joint with passing velocities chosen for the shortest run
+//! (`fly/`). A run with an `in D` is one spline through every point instead, its piece
+//! durations first guesses scaled by the smallest factor that keeps every joint within its
+//! limits, the fixed ones to exactly `D`.
 
 use std::sync::Arc;
 
 use super::Planner;
 use super::chain::ChainMotion;
+use super::fly::{self, RunEnds};
 use super::limits::{DURATION_TOLERANCE, joint_limits, tightest};
 use super::messages;
 use super::scurve::{ProfileLimits, SCurve};
@@ -16,7 +19,7 @@ use super::spline::{self, Boundary, Spline};
 use super::trajectory::{Motion, SegmentKind};
 use crate::diagnostic::Diagnostic;
 use crate::lang::mission::Move;
-use crate::robot::{DOF, LIMIT_TOLERANCE, Robot};
+use crate::robot::{DOF, Joints, LIMIT_TOLERANCE, Robot};
 use crate::source::Span;
 
 impl Planner<'_> {
@@ -47,10 +50,18 @@ impl Planner<'_> {
             .windows(2)
             .map(|w| spline::guess_duration(&w[0], &w[1], &limits))
             .collect();
-        let start = before.unwrap_or_else(Boundary::rest);
-        let end = after.unwrap_or_else(Boundary::rest);
         let fixed: Vec<Option<(f64, Span)>> =
             owner.iter().map(|&m| motions[m].mv.duration).collect();
+        let ends = RunEnds {
+            start: before.unwrap_or_else(Boundary::rest),
+            end: after.unwrap_or_else(Boundary::rest),
+            start_is_line: before.is_some(),
+            end_is_line: after.is_some(),
+        };
+        if fixed.iter().all(Option::is_none) {
+            return self.fly_run(motions, run, &points, &ends, &limits);
+        }
+        let (start, end) = (ends.start, ends.end);
         let durations_for = |scale: f64, fixed_scale: f64| -> Vec<f64> {
             guesses
                 .iter()
@@ -81,7 +92,7 @@ impl Planner<'_> {
         };
         let durations = durations_for(scale, 1.0);
         let spline = Arc::new(Spline::through(&points, &durations, &start, &end));
-        if let Some(found) = overshoot(&spline, self.robot) {
+        if let Some(found) = overshoot(&spline.position_range(256), self.robot) {
             self.report_overshoot(motions, run, &durations, found);
             return false;
         }
@@ -97,6 +108,50 @@ impl Planner<'_> {
                 duration,
                 Motion::Spline {
                     spline: Arc::clone(&spline),
+                    offset,
+                },
+            );
+            offset += duration;
+            piece += pieces;
+            self.q = motion.resolved.end;
+            self.after(motion);
+        }
+        true
+    }
+
+    /// A run without `in D` flying through its points (`fly/`).
+    fn fly_run(
+        &mut self,
+        motions: &[ChainMotion<'_>],
+        run: &[usize],
+        points: &[Joints],
+        ends: &RunEnds,
+        limits: &[ProfileLimits; DOF],
+    ) -> bool {
+        let Some(timed) = fly::plan_run(points, ends, limits, self.robot) else {
+            let motion = &motions[run[0]];
+            let d = messages::cannot_be_timed(motion.mv.target.span);
+            self.report(&self.mission.instructions[motion.index], d);
+            return false;
+        };
+        let durations: Vec<f64> = timed.piece_durations().collect();
+        if let Some(found) = overshoot(&timed.position_range(), self.robot) {
+            self.report_overshoot(motions, run, &durations, found);
+            return false;
+        }
+        let timed = Arc::new(timed);
+        let mut offset = 0.0;
+        let mut piece = 0;
+        for &m in run {
+            let motion = &motions[m];
+            let pieces = motion.resolved.via.len() + 1;
+            let duration: f64 = durations[piece..piece + pieces].iter().sum();
+            self.push(
+                motion.index,
+                SegmentKind::MoveJ,
+                duration,
+                Motion::Pieces {
+                    run: Arc::clone(&timed),
                     offset,
                 },
             );
@@ -217,9 +272,9 @@ fn untimeable(mv: &Move, fits: &dyn Fn(f64, f64) -> bool) -> Diagnostic {
     }
 }
 
-/// Where a spline swings furthest past a joint's position limit: `(joint, value, time)`.
-fn overshoot(spline: &Spline, robot: &Robot) -> Option<(usize, f64, f64)> {
-    let range = spline.position_range(256);
+/// Where a run swings furthest past a joint's position limit, from each joint's lowest and
+/// highest position and their times: `(joint, value, time)`.
+fn overshoot(range: &[(f64, f64, f64, f64); DOF], robot: &Robot) -> Option<(usize, f64, f64)> {
     let mut worst: Option<(f64, usize, f64, f64)> = None;
     for (joint, &(low, t_low, high, t_high)) in range.iter().enumerate() {
         let limits = &robot.limits()[joint];

@@ -14,6 +14,11 @@ pub const HANDOVER: f64 = 0.9;
 /// The hand-over shares tried in turn when a joint move cannot take over at the one before.
 pub(super) const HANDOVER_TRIES: [f64; 4] = [HANDOVER, 0.5, 0.2, 0.05];
 
+/// In a fly run of joint moves, how far a joint may swing past the box between a piece's two
+/// points (where it turns back, it may pass the point and turn beyond it), as a share of its
+/// largest move over that piece and the pieces on either side.
+pub const PASS_OVERSHOOT: f64 = 0.1;
+
 /// The longest motion the planner accepts, s: the dense check samples every millisecond of it.
 pub const MAX_MOTION_DURATION: f64 = 3600.0;
 /// The longest `wait`, s.

@@ -22,6 +22,7 @@
 //! gives the shortest feasible duration. Pure: no clocks, no I/O.
 
 mod chain;
+pub mod fly;
 mod joins;
 mod joint_run;
 mod limits;
@@ -42,7 +43,7 @@ use crate::lang::mission::{Instruction, InstructionKind, Mission};
 use crate::robot::{Joints, Robot};
 use crate::state::ArmState;
 
-pub use limits::{HANDOVER, MAX_MOTION_DURATION, MAX_WAIT_DURATION, joint_limits};
+pub use limits::{HANDOVER, MAX_MOTION_DURATION, MAX_WAIT_DURATION, PASS_OVERSHOOT, joint_limits};
 
 /// Plans `mission` (whose instructions `steps` resolved, one each) for `robot`, starting from
 /// `start` (the state the steps were resolved from).

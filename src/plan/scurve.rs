@@ -58,8 +58,9 @@ pub struct SCurve {
 /// Bisection steps for the peak speed and for boundary speeds: enough for 1e-15 relative.
 const BISECTION_STEPS: usize = 80;
 
-/// Time and the jerk and constant-acceleration phase durations of a speed change of `dv`.
-fn change(dv: f64, limits: &ProfileLimits) -> (f64, f64, f64) {
+/// Time and the jerk and constant-acceleration phase durations of a speed change of `dv`
+/// (acceleration 0 before and after): `(total, jerk phase, constant phase)`.
+pub(crate) fn change(dv: f64, limits: &ProfileLimits) -> (f64, f64, f64) {
     if dv <= 0.0 {
         return (0.0, 0.0, 0.0);
     }
@@ -75,7 +76,7 @@ fn change(dv: f64, limits: &ProfileLimits) -> (f64, f64, f64) {
 }
 
 /// Distance covered while changing speed between `from` and `to` (either direction).
-fn change_distance(from: f64, to: f64, limits: &ProfileLimits) -> f64 {
+pub(crate) fn change_distance(from: f64, to: f64, limits: &ProfileLimits) -> f64 {
     0.5 * (from + to) * change((to - from).abs(), limits).0
 }
 

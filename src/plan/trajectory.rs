@@ -7,6 +7,7 @@ use std::sync::Arc;
 
 use nalgebra::Isometry3;
 
+use super::fly::PieceRun;
 use super::line::LineProfile;
 use super::scurve::SCurve;
 use super::spline::{JointState, Spline};
@@ -64,6 +65,14 @@ pub enum Motion {
     },
     /// A straight tool line.
     Line(Arc<LineProfile>),
+    /// A window `[offset, offset + duration]` of a fly run of joint moves (which may span
+    /// several segments): each joint on its own jerk-limited profile between the points.
+    Pieces {
+        /// The run.
+        run: Arc<PieceRun>,
+        /// Run time at the segment's start.
+        offset: f64,
+    },
 }
 
 /// One segment: the part of the trajectory that one statement is responsible for.
@@ -111,6 +120,7 @@ impl Segment {
                 }
             }
             Motion::Spline { spline, offset } => spline.sample(offset + t),
+            Motion::Pieces { run, offset } => run.sample(offset + t),
             Motion::Line(line) => line.sample(t),
         }
     }

@@ -1,0 +1,93 @@
+//! A timed fly run: its pieces back to back, every joint on its own profile within each, all
+//! joints passing every point together.
+
+use super::profile::JointProfile;
+use crate::plan::spline::JointState;
+use crate::robot::{DOF, Joints};
+
+/// One timed piece.
+#[derive(Clone, Debug, PartialEq)]
+struct TimedPiece {
+    /// Run time at its start, s.
+    start: f64,
+    duration: f64,
+    joints: [JointProfile; DOF],
+}
+
+/// A timed run of joint moves through its points.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PieceRun {
+    pieces: Vec<TimedPiece>,
+}
+
+impl PieceRun {
+    /// The run of these pieces, each `(duration, profiles)`, back to back.
+    pub(super) fn new(pieces: impl IntoIterator<Item = (f64, [JointProfile; DOF])>) -> PieceRun {
+        let mut start = 0.0;
+        let pieces = pieces
+            .into_iter()
+            .map(|(duration, joints)| {
+                let piece = TimedPiece {
+                    start,
+                    duration,
+                    joints,
+                };
+                start += duration;
+                piece
+            })
+            .collect();
+        PieceRun { pieces }
+    }
+
+    /// Total duration, s.
+    pub fn duration(&self) -> f64 {
+        self.pieces.last().map_or(0.0, |p| p.start + p.duration)
+    }
+
+    /// Each piece's duration, in order.
+    pub fn piece_durations(&self) -> impl Iterator<Item = f64> + '_ {
+        self.pieces.iter().map(|p| p.duration)
+    }
+
+    /// The state at run time `t` (clamped to the run).
+    pub fn sample(&self, t: f64) -> JointState {
+        let index = self
+            .pieces
+            .partition_point(|p| p.start + p.duration <= t)
+            .min(self.pieces.len().saturating_sub(1));
+        let mut out = JointState {
+            q: Joints::zeros(),
+            qd: Joints::zeros(),
+            qdd: Joints::zeros(),
+            qddd: Joints::zeros(),
+        };
+        let Some(piece) = self.pieces.get(index) else {
+            return out;
+        };
+        let tau = (t - piece.start).clamp(0.0, piece.duration);
+        for (i, joint) in piece.joints.iter().enumerate() {
+            let s = joint.sample(tau);
+            (out.q[i], out.qd[i], out.qdd[i], out.qddd[i]) = (s.s, s.v, s.a, s.j);
+        }
+        out
+    }
+
+    /// Each joint's lowest and highest position over the run, with their times:
+    /// `(min, at, max, at)` (exact: at phase ends and where a joint turns).
+    pub fn position_range(&self) -> [(f64, f64, f64, f64); DOF] {
+        let mut range = [(f64::INFINITY, 0.0, f64::NEG_INFINITY, 0.0); DOF];
+        for piece in &self.pieces {
+            for (i, joint) in piece.joints.iter().enumerate() {
+                let (low, at_low, high, at_high) = joint.extremes();
+                let r = &mut range[i];
+                if low < r.0 {
+                    (r.0, r.1) = (low, piece.start + at_low);
+                }
+                if high > r.2 {
+                    (r.2, r.3) = (high, piece.start + at_high);
+                }
+            }
+        }
+        range
+    }
+}
