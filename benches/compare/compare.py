@@ -39,7 +39,8 @@ import sys
 import tempfile
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
-ARM = ROOT / "target" / "release" / "arm"
+# The binary compared, `--arm` to use another (a copy, so that a build cannot change it mid-run).
+ARM_PATH = [ROOT / "target" / "release" / "arm"]
 
 
 def constant(path, name):
@@ -71,7 +72,7 @@ def plan(script, csv_path=None):
     with tempfile.NamedTemporaryFile("w", suffix=".arm", delete=False) as f:
         f.write(script)
         name = f.name
-    args = [str(ARM), "plan", name, "--json"]
+    args = [str(ARM_PATH[0]), "plan", name, "--json"]
     if csv_path:
         args += ["--csv", csv_path]
     out = subprocess.run(args, capture_output=True, text=True)
@@ -301,8 +302,10 @@ def main():
     parser.add_argument("--cases", type=int, default=200)
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--only", choices=["joints", "lines", "fly"], help="one comparison only")
+    parser.add_argument("--arm", default=str(ARM_PATH[0]), help="the arm binary (a copy, while building)")
     args = parser.parse_args()
-    if not ARM.exists():
+    ARM_PATH[0] = pathlib.Path(args.arm)
+    if not ARM_PATH[0].exists():
         sys.exit("build first: cargo build --release")
     rng = random.Random(args.seed)
     print(f"limits: {V} deg/s, {A} deg/s^2, default jerk {J} deg/s^3; ratio = arm / reference")

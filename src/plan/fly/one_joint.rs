@@ -22,25 +22,29 @@ use arrayvec::ArrayVec;
 use super::profile::{JointProfile, advance};
 use crate::plan::scurve::{ProfileLimits, State, change};
 
-/// Bisection steps: enough for a cruise velocity to 1e-15 relative.
-const BISECTION_STEPS: usize = 64;
+/// Bisection steps: a cruise velocity to 1e-14 of the speed limit.
+const BISECTION_STEPS: usize = 44;
 
 /// Relative rounding accepted where a distance or a duration is met exactly.
 const ROUNDING: f64 = 1e-12;
 
-/// The cruise velocities scanned, as shares of the speed limit, from the top down: steps of
-/// 1/32, then halvings towards 0 (where long durations are), then the same below 0.
-fn cruise_grid(limit: f64) -> impl Iterator<Item = f64> {
-    let upper: Vec<f64> = (0..32)
-        .map(|k| 1.0 - f64::from(k) / 32.0)
-        .chain((1..=50).map(|m| 0.5_f64.powi(m) / 32.0))
+/// How many cruise velocities are scanned: 16 shares of the limit from 1 down by 1/16, 40
+/// halvings from there towards 0 (where long durations are), 0, and the same below 0.
+const GRID: usize = 2 * (16 + 40) + 1;
+
+/// The cruise velocities scanned, from the speed limit `limit` down to minus it.
+fn cruise_grid(limit: f64) -> ArrayVec<f64, GRID> {
+    let shares: ArrayVec<f64, 56> = (0..16)
+        .map(|k| 1.0 - f64::from(k) / 16.0)
+        .chain((1..=40).map(|m| 0.5_f64.powi(m) / 16.0))
         .collect();
-    let lower: Vec<f64> = upper.iter().rev().map(|u| -u).collect();
-    upper
-        .into_iter()
+    shares
+        .iter()
+        .copied()
         .chain(std::iter::once(0.0))
-        .chain(lower)
-        .map(move |u| u * limit)
+        .chain(shares.iter().rev().map(|u| -u))
+        .map(|u| u * limit)
+        .collect()
 }
 
 /// The middle of a piece: from `(x, v0, 0)` to `(y, v1, 0)`, velocities signed.
@@ -131,6 +135,9 @@ pub(super) struct OneJoint {
     /// The ramp from 0 to the end acceleration.
     tail: (f64, f64),
     core: Core,
+    /// The scanned cruise velocities with the core's duration at each (`None` where the rest
+    /// of the distance is the other way).
+    scan: ArrayVec<(f64, Option<f64>), GRID>,
 }
 
 impl OneJoint {
@@ -172,7 +179,13 @@ impl OneJoint {
                 shortest: f64::INFINITY,
                 limits: *limits,
             },
+            scan: ArrayVec::new(),
         };
+        let core = joint.core;
+        joint.scan = cruise_grid(limits.v)
+            .into_iter()
+            .map(|vc| (vc, core.time_at(vc)))
+            .collect();
         let (best, shortest) = joint.fastest()?;
         (joint.core.best, joint.core.shortest) = (best, shortest);
         Some(joint)
@@ -193,7 +206,7 @@ impl OneJoint {
             }
         };
         let mut previous: Option<(f64, f64)> = None;
-        for vc in cruise_grid(core.limits.v) {
+        for &(vc, _) in &self.scan {
             let gap = core.through(vc) - core.distance;
             if let Some((above, gap_above)) = previous
                 && gap_above.signum() != gap.signum()
@@ -217,7 +230,7 @@ impl OneJoint {
         consider(0.0);
         if best.get().is_none() {
             // Nothing at the candidates within the bound: the fastest scanned velocity that is.
-            for vc in cruise_grid(core.limits.v) {
+            for &(vc, _) in &self.scan {
                 consider(vc);
             }
         }
@@ -262,8 +275,8 @@ impl OneJoint {
         }
         let cruise_for = |vc: f64| (t_core - core.changes(vc)).max(0.0);
         let mut previous: Option<(f64, f64)> = None;
-        for vc in cruise_grid(core.limits.v) {
-            let Some(here) = core.time_at(vc) else {
+        for &(vc, here) in &self.scan {
+            let Some(here) = here else {
                 previous = None;
                 continue;
             };
@@ -299,6 +312,28 @@ impl OneJoint {
             }
         }
         Some(a)
+    }
+
+    /// Durations over the piece the joint can take, as the scan of cruise velocities sees them:
+    /// between the durations at neighbouring scanned velocities, from the shortest, and any
+    /// longer one where it can stop and wait. A guide for `piece.rs`, which confirms with
+    /// [`OneJoint::fits`].
+    pub(super) fn durations(&self) -> impl Iterator<Item = (f64, f64)> + '_ {
+        let fixed = self.head.0 + self.tail.0;
+        let pairs = self
+            .scan
+            .windows(2)
+            .filter_map(move |w| match (w[0].1, w[1].1) {
+                (Some(a), Some(b)) => Some((a.min(b) + fixed, a.max(b) + fixed)),
+                _ => None,
+            });
+        let hold = self
+            .core
+            .cruise(0.0)
+            .map(|_| (self.core.changes(0.0) + fixed, f64::INFINITY));
+        std::iter::once((self.shortest(), self.shortest()))
+            .chain(hold)
+            .chain(pairs)
     }
 
     /// Whether the joint can take exactly `t` over the piece.

@@ -12,6 +12,7 @@
 //! is kept only when it shortens the run, the result is never slower than stopping at every
 //! point.
 
+use super::one_joint::OneJoint;
 use super::piece::{Piece, one_joint};
 use crate::plan::limits::PASS_OVERSHOOT;
 use crate::plan::scurve::{ProfileLimits, State};
@@ -154,6 +155,20 @@ impl Search<'_> {
         false
     }
 
+    /// Whether joint `i` sets the duration of piece `k` (it is the slowest, or the piece had to
+    /// be longer than its slowest joint for the others): only then can its velocities at the
+    /// piece's ends shorten the piece.
+    fn binds(&self, k: usize, i: usize) -> bool {
+        let piece = &self.pieces[k];
+        let duration = self.durations[k];
+        let slowest = piece
+            .joints
+            .iter()
+            .map(OneJoint::shortest)
+            .fold(0.0, f64::max);
+        duration > slowest * (1.0 + 1e-9) || piece.joints[i].shortest() >= duration * (1.0 - 1e-9)
+    }
+
     /// Coordinate descent by pattern steps over every free velocity.
     fn descend(&mut self) {
         let last = self.problem.points.len() - 1;
@@ -163,7 +178,7 @@ impl Search<'_> {
                 let mut improved = false;
                 for k in 1..last {
                     for i in 0..DOF {
-                        if self.caps[k][i] == 0.0 {
+                        if self.caps[k][i] == 0.0 || !(self.binds(k - 1, i) || self.binds(k, i)) {
                             continue;
                         }
                         let here = self.share[k][i];

@@ -12,7 +12,7 @@ use crate::robot::DOF;
 /// thousandth of it longer.
 const GROWTH_STEPS: i32 = 24;
 /// Bisection steps back from the first duration that suits every joint.
-const BISECTION_STEPS: usize = 40;
+const BISECTION_STEPS: usize = 30;
 
 /// The joints of a piece, ready to be timed together.
 #[derive(Clone, Debug)]
@@ -61,6 +61,9 @@ impl Piece {
         if all_fit(slowest) {
             return Some(slowest);
         }
+        if let Some(t) = self.guided(slowest, &all_fit) {
+            return Some(t);
+        }
         let step = slowest.max(1e-3) * 1e-3;
         let mut low = slowest;
         let mut high = None;
@@ -82,6 +85,33 @@ impl Piece {
             }
         }
         Some(high)
+    }
+
+    /// The shortest duration above `slowest` that every joint's scanned durations contain and
+    /// `all_fit` confirms, if any.
+    fn guided(&self, slowest: f64, all_fit: &dyn Fn(f64) -> bool) -> Option<f64> {
+        let sets: Vec<Vec<(f64, f64)>> = self
+            .joints
+            .iter()
+            .map(|j| j.durations().collect())
+            .collect();
+        let mut candidates: Vec<f64> = sets
+            .iter()
+            .flatten()
+            .map(|&(low, _)| low)
+            .filter(|&low| low > slowest)
+            .collect();
+        candidates.sort_by(f64::total_cmp);
+        candidates.dedup();
+        let contains = |set: &[(f64, f64)], t: f64| {
+            let tolerance = 1e-12 * t.max(1.0);
+            set.iter()
+                .any(|&(low, high)| low - tolerance <= t && t <= high + tolerance)
+        };
+        candidates
+            .into_iter()
+            .filter(|&t| sets.iter().all(|set| contains(set, t)))
+            .find(|&t| all_fit(t))
     }
 
     /// Every joint's profile over exactly `t`, or `None` if one cannot take it.
