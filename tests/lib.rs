@@ -18,6 +18,7 @@ mod collision;
 mod common;
 mod corpus;
 mod euler;
+mod fly;
 mod kinematics;
 mod language;
 mod link_input;

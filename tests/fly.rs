@@ -1,0 +1,320 @@
+//! Fly chains and `via` points of joint moves, checked on random chains by sampling the
+//! trajectory independently of the planner and of `verify`: never slower than stopping at
+//! every point, within every joint limit (position, velocity, acceleration, jerk) at every
+//! sample, continuous at every point, exactly through every point, and never further out than
+//! the overshoot the planner allows ([`armscript::plan::PASS_OVERSHOOT`]).
+
+use std::path::Path;
+
+use armscript::diagnostic::Code;
+use armscript::lang::mission::DEFAULT_JOINT_JERK_DEG;
+use armscript::lang::{MemoryLoader, load_source};
+use armscript::pipeline::run_loaded;
+use armscript::plan::PASS_OVERSHOOT;
+use armscript::plan::trajectory::{Motion, Segment, Trajectory};
+use armscript::robot::{DOF, Joints, LIMIT_TOLERANCE, Robot};
+use armscript::state::ArmState;
+use rand::RngExt;
+
+/// The trajectory of `text`, planned from all joints at 0; `None` when only a collision (the
+/// collision check's business, not the timing's) stops it.
+fn trajectory(text: &str) -> Option<Trajectory> {
+    let robot = Robot::zju1();
+    let loaded = load_source(Path::new("fly.arm"), text, &MemoryLoader::new(), &robot);
+    assert!(!loaded.diagnostics.has_errors(), "{text}");
+    let outcome = run_loaded(
+        &loaded,
+        &robot,
+        &ArmState::new(&loaded.mission.scene, Joints::zeros()),
+    );
+    for d in outcome.diagnostics.iter().filter(|d| d.is_error()) {
+        assert_eq!(d.code, Code::Collision, "{text}\n{}: {}", d.code, d.message);
+    }
+    outcome.trajectory
+}
+
+/// `n + 1` random joint states (deg) well inside the robot's position limits.
+fn random_points(robot: &Robot, rng: &mut impl rand::Rng, n: usize) -> Vec<[f64; DOF]> {
+    (0..=n)
+        .map(|_| {
+            std::array::from_fn(|i| {
+                let l = &robot.limits()[i];
+                let (low, high) = (l.min.to_degrees() * 0.9, l.max.to_degrees() * 0.9);
+                (rng.random_range(low..high) * 1000.0).round() / 1000.0
+            })
+        })
+        .collect()
+}
+
+fn joints_text(q: &[f64; DOF]) -> String {
+    let values: Vec<String> = q.iter().map(|v| format!("{v:.3}")).collect();
+    format!("j({})", values.join(", "))
+}
+
+fn radians(q: &[f64; DOF]) -> Joints {
+    Joints::from_iterator(q.iter().map(|v| v.to_radians()))
+}
+
+/// A chain from rest at the first point through the others, `fly` on every one between.
+fn chain_text(points: &[[f64; DOF]], fly: bool) -> String {
+    let mut text = format!("moveJ {}\n", joints_text(&points[0]));
+    for (k, p) in points.iter().enumerate().skip(1) {
+        let tail = if fly && k + 1 < points.len() {
+            " fly"
+        } else {
+            ""
+        };
+        text.push_str(&format!("moveJ {}{tail}\n", joints_text(p)));
+    }
+    text
+}
+
+/// The moving segments, in order.
+fn moves(trajectory: &Trajectory) -> Vec<&Segment> {
+    trajectory
+        .segments
+        .iter()
+        .filter(|s| s.duration > 0.0)
+        .collect()
+}
+
+/// The worst ratio of any joint's velocity, acceleration and (in the segments `with_jerk`
+/// picks) jerk to the arm's limits (the jerk to the default setting), and the worst excess
+/// past a position limit, over samples every 0.2 ms of every segment and at its ends.
+fn worst_over_limits(
+    trajectory: &Trajectory,
+    robot: &Robot,
+    with_jerk: impl Fn(&Segment) -> bool,
+) -> (f64, f64) {
+    let jerk = DEFAULT_JOINT_JERK_DEG.to_radians();
+    let (mut ratio, mut excess) = (0.0_f64, 0.0_f64);
+    for seg in moves(trajectory) {
+        let judge_jerk = with_jerk(seg);
+        let n = (seg.duration / 2e-4).ceil() as usize;
+        for k in 0..=n {
+            let s = seg.sample((k as f64 * 2e-4).min(seg.duration));
+            for j in 0..DOF {
+                let l = &robot.limits()[j];
+                excess = excess.max(l.excess(s.q[j]));
+                ratio = ratio
+                    .max(s.qd[j].abs() / l.max_velocity)
+                    .max(s.qdd[j].abs() / l.max_acceleration);
+                if judge_jerk {
+                    ratio = ratio.max(s.qddd[j].abs() / jerk);
+                }
+            }
+        }
+    }
+    (ratio, excess)
+}
+
+/// The largest jumps in position, velocity and acceleration where one segment hands over to
+/// the next, and the largest velocity and acceleration steps between samples 0.1 ms apart
+/// inside the segments, over what the acceleration and jerk limits allow in that time.
+fn worst_discontinuity(trajectory: &Trajectory, robot: &Robot) -> ([f64; 3], f64) {
+    let jerk = DEFAULT_JOINT_JERK_DEG.to_radians();
+    let segments = moves(trajectory);
+    let mut jumps = [0.0_f64; 3];
+    for pair in segments.windows(2) {
+        let (a, b) = (pair[0].sample(pair[0].duration), pair[1].sample(0.0));
+        jumps[0] = jumps[0].max((a.q - b.q).amax());
+        jumps[1] = jumps[1].max((a.qd - b.qd).amax());
+        jumps[2] = jumps[2].max((a.qdd - b.qdd).amax());
+    }
+    let dt = 1e-4;
+    let mut step = 0.0_f64;
+    let end = trajectory.duration();
+    let mut last = trajectory.sample(0.0).state;
+    for k in 1..=(end / dt) as usize {
+        let s = trajectory.sample(k as f64 * dt).state;
+        for j in 0..DOF {
+            let l = &robot.limits()[j];
+            step = step
+                .max((s.qd[j] - last.qd[j]).abs() / (l.max_acceleration * dt))
+                .max((s.qdd[j] - last.qdd[j]).abs() / (jerk * dt));
+        }
+        last = s;
+    }
+    (jumps, step)
+}
+
+/// How far each joint goes past the box between a segment's two points, over the overshoot
+/// allowed there: `PASS_OVERSHOOT` times its largest move over the segment and the ones beside.
+fn worst_overshoot(trajectory: &Trajectory, points: &[Joints]) -> f64 {
+    // The first segment comes to the first point from where the arm started.
+    let segments = &moves(trajectory)[1..];
+    let mut worst = 0.0_f64;
+    for (k, seg) in segments.iter().enumerate() {
+        let (a, b) = (points[k], points[k + 1]);
+        let n = (seg.duration / 1e-3).ceil() as usize;
+        for j in 0..DOF {
+            let largest = (k.saturating_sub(1)..(k + 2).min(points.len() - 1))
+                .map(|m| (points[m + 1][j] - points[m][j]).abs())
+                .fold(0.0, f64::max);
+            let allowed = PASS_OVERSHOOT * largest + 1e-9;
+            for s in 0..=n {
+                let q = seg.sample((s as f64 * 1e-3).min(seg.duration)).q[j];
+                let out = (a[j].min(b[j]) - q).max(q - a[j].max(b[j])).max(0.0);
+                worst = worst.max(out / allowed);
+            }
+        }
+    }
+    worst
+}
+
+#[test]
+fn random_fly_chains_are_never_slower_than_stopping_and_keep_every_limit() {
+    let robot = Robot::zju1();
+    let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(11);
+    let (mut checked, mut faster, mut turned_beyond) = (0, 0, 0);
+    for _ in 0..30 {
+        let n = rng.random_range(3..=5);
+        let points = random_points(&robot, &mut rng, n);
+        let (Some(fly), Some(stop)) = (
+            trajectory(&chain_text(&points, true)),
+            trajectory(&chain_text(&points, false)),
+        ) else {
+            continue;
+        };
+        let text = chain_text(&points, true);
+        assert!(
+            fly.duration() <= stop.duration() * (1.0 + 1e-9),
+            "{text}: flying takes {} s, stopping {} s",
+            fly.duration(),
+            stop.duration()
+        );
+        if fly.duration() < stop.duration() * 0.99 {
+            faster += 1;
+        }
+        let (ratio, excess) = worst_over_limits(&fly, &robot, |_| true);
+        assert!(ratio <= 1.0 + 1e-9, "{text}: at {ratio} of a limit");
+        assert!(
+            excess <= LIMIT_TOLERANCE,
+            "{text}: {excess} rad past a limit"
+        );
+        let (jumps, step) = worst_discontinuity(&fly, &robot);
+        assert!(
+            jumps[0] < 1e-9 && jumps[1] < 1e-9 && jumps[2] < 1e-7,
+            "{text}: jumps {jumps:?}"
+        );
+        assert!(step <= 1.0 + 1e-6, "{text}: a step {step} x the limits");
+        // Exactly through every point, moving on through the ones between.
+        let targets: Vec<Joints> = points.iter().map(radians).collect();
+        let segments = &moves(&fly)[1..];
+        assert_eq!(segments.len(), n, "{text}");
+        for (k, seg) in segments.iter().enumerate() {
+            let end = seg.sample(seg.duration);
+            assert!(
+                (end.q - targets[k + 1]).amax() < 1e-9,
+                "{text}: point {} missed by {}",
+                k + 1,
+                (end.q - targets[k + 1]).amax()
+            );
+        }
+        let overshoot = worst_overshoot(&fly, &targets);
+        assert!(
+            overshoot <= 1.0,
+            "{text}: {overshoot} x the overshoot allowed"
+        );
+        if overshoot > 0.0 {
+            turned_beyond += 1;
+        }
+        checked += 1;
+    }
+    // The properties mean something only if most chains plan, fly faster, and some turn
+    // beyond a point.
+    assert!(checked >= 20, "{checked}");
+    assert!(faster * 2 >= checked, "{faster} of {checked} faster");
+    assert!(turned_beyond > 0);
+}
+
+#[test]
+fn via_points_are_passed_exactly_and_on_the_move() {
+    let robot = Robot::zju1();
+    let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(12);
+    let mut checked = 0;
+    for _ in 0..12 {
+        let points = random_points(&robot, &mut rng, 3);
+        let text = format!(
+            "moveJ {}\nmoveJ {} via {}, {}\n",
+            joints_text(&points[0]),
+            joints_text(&points[3]),
+            joints_text(&points[1]),
+            joints_text(&points[2])
+        );
+        let Some(trajectory) = trajectory(&text) else {
+            continue;
+        };
+        let segments = moves(&trajectory);
+        let seg = segments.last().expect("the move with its via points");
+        let Motion::Pieces { run, offset } = &seg.motion else {
+            panic!("{text}: a move through via points flies through them");
+        };
+        let mut t = 0.0;
+        let times: Vec<f64> = run
+            .piece_durations()
+            .map(|d| {
+                t += d;
+                t
+            })
+            .collect();
+        assert_eq!(times.len(), 3, "{text}");
+        assert!((seg.duration - (t - offset)).abs() < 1e-9);
+        for (k, &t) in times.iter().enumerate() {
+            let s = run.sample(t);
+            let target = radians(&points[k + 1]);
+            assert!((s.q - target).amax() < 1e-9, "{text}: via {k} missed");
+        }
+        let (ratio, excess) = worst_over_limits(&trajectory, &robot, |_| true);
+        assert!(ratio <= 1.0 + 1e-9 && excess <= LIMIT_TOLERANCE, "{text}");
+        let (_, step) = worst_discontinuity(&trajectory, &robot);
+        assert!(step <= 1.0 + 1e-6, "{text}: a step {step} x the limits");
+        checked += 1;
+    }
+    assert!(checked >= 8, "{checked}");
+}
+
+#[test]
+fn a_joint_move_between_lines_takes_over_their_state_and_keeps_every_limit() {
+    let robot = Robot::zju1();
+    let text = "let A = p(250, -100, 200, 180, 0, 0)\nmoveJ A\n\
+                moveL offset(A, 0, 120, 0) speed 200mm/s fly\n\
+                moveJ j(40, 20, 40, 10, 60, 10) fly\n\
+                moveJ j(-20, 30, 50, -10, 50, -30) fly\n\
+                moveL offset(fk(j(-20, 30, 50, -10, 50, -30)), 0, 0, -60) speed 150mm/s\n";
+    let trajectory = trajectory(text).expect("no collision");
+    // The joint moves keep every limit, jerk included; the lines bound their path's jerk, not
+    // the joints' (docs/planning.md), so only their velocity and acceleration are judged.
+    let joint_moves = moves(&trajectory)
+        .into_iter()
+        .filter(|s| matches!(s.motion, Motion::Pieces { .. }))
+        .count();
+    assert_eq!(joint_moves, 2);
+    let (ratio, excess) = worst_over_limits(&trajectory, &robot, |s| {
+        matches!(s.motion, Motion::Pieces { .. })
+    });
+    assert!(
+        ratio <= 1.0 + 1e-9 && excess <= LIMIT_TOLERANCE,
+        "{ratio} {excess}"
+    );
+    let (jumps, _) = worst_discontinuity(&trajectory, &robot);
+    assert!(
+        jumps[0] < 1e-9 && jumps[1] < 1e-8 && jumps[2] < 1e-6,
+        "{jumps:?}"
+    );
+    // Faster than stopping at the points between the lines.
+    let stopping = trajectory_of_stops(text);
+    assert!(
+        trajectory.duration() < stopping,
+        "{} vs {stopping}",
+        trajectory.duration()
+    );
+}
+
+/// The duration of `text` with the joint moves stopping at their targets (the lines still fly
+/// into and out of them).
+fn trajectory_of_stops(text: &str) -> f64 {
+    let stopped = text.replace(") fly\nmoveJ", ")\nmoveJ");
+    assert_ne!(stopped, text);
+    trajectory(&stopped).expect("no collision").duration()
+}
