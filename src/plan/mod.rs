@@ -5,10 +5,12 @@
 //! - each `moveL` is a [`line::LineProfile`] (its path in [`line::path`], its timing in
 //!   [`line::timing`]), timed first; lines that fly into each other agree on the speed where
 //!   they meet (`joins.rs`), and must be collinear (a corner cannot be passed without stopping);
-//! - consecutive `moveJ`s (with their `via` points) form one run (`joint_run.rs`): one
-//!   [`spline::Spline`] through every point, starting and ending with the velocity and
-//!   acceleration of the line next to them (the line's speed mapped through the inverse
-//!   Jacobian) or at rest;
+//! - consecutive `moveJ`s (with their `via` points) form one run (`joint_run.rs`), flying
+//!   through every point ([`fly`]: each piece between two points timed jerk-limited per
+//!   joint, the passing velocities searched for the shortest run, never slower than stopping
+//!   at each point), starting and ending with the velocity and acceleration of the line next
+//!   to them (the line's speed mapped through the inverse Jacobian) or at rest; a run with an
+//!   `in D` is one [`spline::Spline`] through every point instead;
 //! - a lone rest-to-rest `moveJ` without `via` is instead the time-optimal synchronized
 //!   S-curve ([`scurve::SCurve`]): every joint on one straight joint-space line, one profile,
 //!   as fast as the joint that needs longest allows.
