@@ -49,6 +49,29 @@ fn benches(c: &mut Criterion) {
         b.iter(|| pipeline::run(black_box(&lab.mission), &robot, &start));
     });
 
+    // A fly chain of four joint moves: the passing velocities' search is most of its cost.
+    let chain = loaded(
+        &robot,
+        "fly.arm",
+        "moveJ j(0, 0, 0, 0, 0, 0)\nmoveJ j(40, 20, -30, 10, 20, 0) fly\n\
+         moveJ j(90, 40, -60, 30, 10, 20) fly\nmoveJ j(120, 10, -20, 60, 40, 10) fly\n\
+         moveJ j(60, -20, 10, 20, 0, 0)\n",
+    );
+    let chain_start = ArmState::new(&chain.mission.scene, Joints::zeros());
+    let checked = check(&chain.mission, &robot, &chain_start);
+    let chain_steps = checked.complete_steps().expect("the chain checks");
+    c.bench_function("plan_fly_chain_of_four", |b| {
+        b.iter(|| {
+            plan(
+                black_box(&chain.mission),
+                &chain_steps,
+                &robot,
+                &chain_start,
+            )
+            .expect("plans")
+        });
+    });
+
     let mut group = c.benchmark_group("check_plan_verify_generated");
     group.sample_size(10);
     for n in [1_000, 10_000] {

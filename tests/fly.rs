@@ -318,3 +318,20 @@ fn trajectory_of_stops(text: &str) -> f64 {
     assert_ne!(stopped, text);
     trajectory(&stopped).expect("no collision").duration()
 }
+
+#[test]
+fn a_via_path_the_spline_swung_past_a_limit_stays_within_the_range() {
+    // tests/bad/limit_via_path_overshoots.arm without its `in D`: the spline took joint 6 to
+    // -185 deg; the fly timing keeps every joint within its range by construction.
+    let robot = Robot::zju1();
+    let text = "home\nmoveJ p(-188.550, 406.654, 128.687, -77.765, -28.670, -80.130)\n\
+                moveJ p(128.946, 278.633, 168.682, 157.621, 85.789, 104.065)\n\
+                moveJ p(-27.061, -127.743, -20.129, -117.049, 64.092, -164.926) \
+                via p(22.817, 56.462, 533.448, -77.776, 25.521, 41.045)\n";
+    let trajectory = trajectory(text).expect("no collision");
+    let (ratio, excess) = worst_over_limits(&trajectory, &robot, |_| true);
+    assert!(
+        ratio <= 1.0 + 1e-9 && excess <= LIMIT_TOLERANCE,
+        "{ratio} {excess}"
+    );
+}

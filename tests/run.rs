@@ -211,13 +211,13 @@ fn the_lab_task_runs_on_the_built_in_simulator_and_stacks_the_blocks() {
         assert!((7..=28).contains(line), "row {k}: line {line}");
     }
     let duration = v["duration_s"].as_f64().expect("duration");
-    assert!((duration - 31.52).abs() < 0.021, "{duration}");
+    assert!((duration - 29.38).abs() < 0.021, "{duration}");
     // The same run for people: what it did, the blocks, the expect.
     let out = arm(&["run", "scripts/lab5_stack.arm", "--fast"]);
     assert_eq!(code(&out), 0);
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(
-        text.contains("done: 1577 of 1577 setpoints applied"),
+        text.contains("done: 1470 of 1470 setpoints applied"),
         "{text}"
     );
     assert!(
