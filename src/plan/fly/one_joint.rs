@@ -17,6 +17,8 @@
 //! two positions widened by the overshoot allowed, within the joint's range); a profile that
 //! would swing further out is not taken.
 
+use std::cell::Cell;
+
 use arrayvec::ArrayVec;
 
 use super::profile::{JointProfile, advance};
@@ -138,6 +140,9 @@ pub(super) struct OneJoint {
     /// The scanned cruise velocities with the core's duration at each (`None` where the rest
     /// of the distance is the other way).
     scan: ArrayVec<(f64, Option<f64>), GRID>,
+    /// The last duration [`OneJoint::fits`] was asked about, and its answer: a piece asks its
+    /// joints about the same duration again and again while another joint is re-timed.
+    asked: Cell<Option<(f64, bool)>>,
 }
 
 impl OneJoint {
@@ -180,6 +185,7 @@ impl OneJoint {
                 limits: *limits,
             },
             scan: ArrayVec::new(),
+            asked: Cell::new(None),
         };
         let core = joint.core;
         joint.scan = cruise_grid(limits.v)
@@ -196,7 +202,7 @@ impl OneJoint {
     /// alone cover the distance (bisected between scanned velocities).
     fn fastest(&self) -> Option<(f64, f64)> {
         let core = &self.core;
-        let best = std::cell::Cell::new(None::<(f64, f64)>);
+        let best = Cell::new(None::<(f64, f64)>);
         let consider = |vc: f64| {
             if let Some(t) = core.time_at(vc)
                 && best.get().is_none_or(|b| t < b.1)
@@ -338,7 +344,14 @@ impl OneJoint {
 
     /// Whether the joint can take exactly `t` over the piece.
     pub(super) fn fits(&self, t: f64) -> bool {
-        self.timed(t).is_some()
+        if let Some((asked, answer)) = self.asked.get()
+            && asked.to_bits() == t.to_bits()
+        {
+            return answer;
+        }
+        let answer = self.timed(t).is_some();
+        self.asked.set(Some((t, answer)));
+        answer
     }
 
     fn build(&self, vc: f64, cruise: f64) -> JointProfile {

@@ -107,18 +107,18 @@ impl Search<'_> {
         )
     }
 
-    /// Piece `k` with only joint `i` re-timed for the current velocities.
-    fn retimed(&self, k: usize, i: usize) -> Option<(Piece, f64)> {
-        let mut piece = self.pieces[k].clone();
-        piece.joints[i] = one_joint(
+    /// Joint `i` of piece `k` re-timed for the current velocities, and the piece's duration
+    /// with it.
+    fn retimed(&self, k: usize, i: usize) -> Option<(OneJoint, f64)> {
+        let joint = one_joint(
             &self.state(k, i),
             &self.state(k + 1, i),
             &self.problem.limits[i],
             self.windows[k][i],
             self.loose(k).map(|w| w[i]),
         )?;
-        let duration = piece.duration()?;
-        Some((piece, duration))
+        let duration = self.pieces[k].duration_with(i, &joint)?;
+        Some((joint, duration))
     }
 
     /// Times every piece; `None` if one cannot be timed.
@@ -146,8 +146,8 @@ impl Search<'_> {
         if let (Some((pa, ta)), Some((pb, tb))) = (before, after) {
             let now = self.durations[k - 1] + self.durations[k];
             if ta + tb < now * (1.0 - 1e-12) {
-                (self.pieces[k - 1], self.durations[k - 1]) = (pa, ta);
-                (self.pieces[k], self.durations[k]) = (pb, tb);
+                (self.pieces[k - 1].joints[i], self.durations[k - 1]) = (pa, ta);
+                (self.pieces[k].joints[i], self.durations[k]) = (pb, tb);
                 return true;
             }
         }

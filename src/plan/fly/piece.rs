@@ -49,69 +49,14 @@ impl Piece {
 
     /// The shortest time every joint can take together, or `None`.
     pub(super) fn duration(&self) -> Option<f64> {
-        let slowest = self
-            .joints
-            .iter()
-            .map(OneJoint::shortest)
-            .fold(0.0, f64::max);
-        if !slowest.is_finite() {
-            return None;
-        }
-        let all_fit = |t: f64| self.joints.iter().all(|j| j.fits(t));
-        if all_fit(slowest) {
-            return Some(slowest);
-        }
-        if let Some(t) = self.guided(slowest, &all_fit) {
-            return Some(t);
-        }
-        let step = slowest.max(1e-3) * 1e-3;
-        let mut low = slowest;
-        let mut high = None;
-        for k in 0..GROWTH_STEPS {
-            let t = slowest + step * 2.0_f64.powi(k);
-            if all_fit(t) {
-                high = Some(t);
-                break;
-            }
-            low = t;
-        }
-        let mut high = high?;
-        for _ in 0..BISECTION_STEPS {
-            let mid = 0.5 * (low + high);
-            if all_fit(mid) {
-                high = mid;
-            } else {
-                low = mid;
-            }
-        }
-        Some(high)
+        duration_of(&self.joints.each_ref())
     }
 
-    /// The shortest duration above `slowest` that every joint's scanned durations contain and
-    /// `all_fit` confirms, if any.
-    fn guided(&self, slowest: f64, all_fit: &dyn Fn(f64) -> bool) -> Option<f64> {
-        let sets: Vec<Vec<(f64, f64)>> = self
-            .joints
-            .iter()
-            .map(|j| j.durations().collect())
-            .collect();
-        let mut candidates: Vec<f64> = sets
-            .iter()
-            .flatten()
-            .map(|&(low, _)| low)
-            .filter(|&low| low > slowest)
-            .collect();
-        candidates.sort_by(f64::total_cmp);
-        candidates.dedup();
-        let contains = |set: &[(f64, f64)], t: f64| {
-            let tolerance = 1e-12 * t.max(1.0);
-            set.iter()
-                .any(|&(low, high)| low - tolerance <= t && t <= high + tolerance)
-        };
-        candidates
-            .into_iter()
-            .filter(|&t| sets.iter().all(|set| contains(set, t)))
-            .find(|&t| all_fit(t))
+    /// The same with joint `i` replaced by `joint` (a trial of the passing velocities).
+    pub(super) fn duration_with(&self, i: usize, joint: &OneJoint) -> Option<f64> {
+        let mut joints = self.joints.each_ref();
+        joints[i] = joint;
+        duration_of(&joints)
     }
 
     /// Every joint's profile over exactly `t`, or `None` if one cannot take it.
@@ -123,6 +68,69 @@ impl Piece {
             .collect::<Option<_>>()?;
         profiles.try_into().ok()
     }
+}
+
+/// The shortest time these joints can take together, or `None`.
+fn duration_of(joints: &[&OneJoint; DOF]) -> Option<f64> {
+    let slowest = joints
+        .iter()
+        .copied()
+        .map(OneJoint::shortest)
+        .fold(0.0, f64::max);
+    if !slowest.is_finite() {
+        return None;
+    }
+    let all_fit = |t: f64| joints.iter().all(|j| j.fits(t));
+    if all_fit(slowest) {
+        return Some(slowest);
+    }
+    if let Some(t) = guided(joints, slowest, &all_fit) {
+        return Some(t);
+    }
+    let step = slowest.max(1e-3) * 1e-3;
+    let mut low = slowest;
+    let mut high = None;
+    for k in 0..GROWTH_STEPS {
+        let t = slowest + step * 2.0_f64.powi(k);
+        if all_fit(t) {
+            high = Some(t);
+            break;
+        }
+        low = t;
+    }
+    let mut high = high?;
+    for _ in 0..BISECTION_STEPS {
+        let mid = 0.5 * (low + high);
+        if all_fit(mid) {
+            high = mid;
+        } else {
+            low = mid;
+        }
+    }
+    Some(high)
+}
+
+/// The shortest duration above `slowest` that every joint's scanned durations contain and
+/// `all_fit` confirms, if any.
+fn guided(joints: &[&OneJoint; DOF], slowest: f64, all_fit: &dyn Fn(f64) -> bool) -> Option<f64> {
+    let sets: Vec<Vec<(f64, f64)>> = joints.iter().map(|j| j.durations().collect()).collect();
+    let mut candidates: Vec<f64> = sets
+        .iter()
+        .flatten()
+        .map(|&(low, _)| low)
+        .filter(|&low| low > slowest)
+        .collect();
+    candidates.sort_by(f64::total_cmp);
+    candidates.dedup();
+    let contains = |set: &[(f64, f64)], t: f64| {
+        let tolerance = 1e-12 * t.max(1.0);
+        set.iter()
+            .any(|&(low, high)| low - tolerance <= t && t <= high + tolerance)
+    };
+    candidates
+        .into_iter()
+        .filter(|&t| sets.iter().all(|set| contains(set, t)))
+        .find(|&t| all_fit(t))
 }
 
 /// One joint within `window`, or if it cannot, within `loose`.
