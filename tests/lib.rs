@@ -19,6 +19,7 @@ mod collision_reference;
 mod common;
 mod corpus;
 mod euler;
+mod fly;
 mod kinematics;
 mod language;
 mod link_input;
