@@ -956,3 +956,119 @@ fn random_missions_are_mostly_plannable() {
         "only {planned_count} of 200 random missions plan"
     );
 }
+
+/// The worst joint jerk of the `moveL` segments as a ratio to `jerk` (rad/s^3), from the
+/// change of the sampled acceleration over 0.02 ms (IK at the pose, not the planner's own
+/// jerk), every 0.5 ms.
+fn line_jerk_peak(trajectory: &Trajectory, jerk: f64) -> f64 {
+    let (dt, h) = (5e-4, 2e-5);
+    let mut worst = 0.0_f64;
+    for seg in &trajectory.segments {
+        if seg.kind != SegmentKind::MoveL || seg.duration < h {
+            continue;
+        }
+        let n = (seg.duration / dt).ceil() as usize;
+        for k in 0..=n {
+            let t = (k as f64 * dt).min(seg.duration - h);
+            let (a, b) = (seg.sample(t), seg.sample(t + h));
+            worst = worst.max((b.qdd - a.qdd).amax() / h / jerk);
+        }
+    }
+    worst
+}
+
+/// A random line across the workspace with the tool pointing down, its linear caps lifted so
+/// that the joints bind (as in `benches/compare/compare.py`), or `None` when too short.
+fn fast_line(rng: &mut rand_chacha::ChaCha8Rng, jerk_deg: f64, fly: bool) -> Option<String> {
+    use rand::RngExt;
+    let mut point = || {
+        [
+            rng.random_range(200.0..380.0),
+            rng.random_range(-200.0..200.0),
+            rng.random_range(80.0..300.0),
+        ]
+    };
+    let (a, b, c) = (point(), point(), point());
+    let dist = |p: [f64; 3], q: [f64; 3]| (0..3).map(|k| (p[k] - q[k]).powi(2)).sum::<f64>().sqrt();
+    if dist(a, b) < 50.0 {
+        return None;
+    }
+    let pose = |p: [f64; 3]| format!("p({:.1}, {:.1}, {:.1}, 180, 0, 0)", p[0], p[1], p[2]);
+    let mut text = format!(
+        "moveJ {}\nspeed linear 100000mm/s\naccel linear 10000000mm/s^2\njerk joint {jerk_deg}deg/s^3\n",
+        pose(a)
+    );
+    if fly {
+        // Straight on along the same line (a line-to-line join at speed), then a joint move.
+        let on = [0, 1, 2].map(|k| b[k] + 0.25 * (b[k] - a[k]));
+        text.push_str(&format!(
+            "moveL {} fly\nmoveL {} fly\nmoveJ {}\n",
+            pose(b),
+            pose(on),
+            pose(c)
+        ));
+    } else {
+        text.push_str(&format!("moveL {}\n", pose(b)));
+    }
+    Some(text)
+}
+
+/// Fast lines (the joints' limits binding, not the linear settings), alone and flying into a
+/// line and a joint move, at the default jerk and one so high it never binds: every joint
+/// within its speed, acceleration and jerk limits (read from the robot model and the
+/// language's default), the tool on the line, the joins continuous.
+#[test]
+fn random_fast_lines_keep_every_joint_limit_and_the_line() {
+    let robot = Robot::zju1();
+    let default_jerk = armscript::lang::mission::DEFAULT_JOINT_JERK_DEG;
+    let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(11);
+    let mut planned_lines = 0;
+    let mut tried = 0;
+    while planned_lines < 24 && tried < 400 {
+        tried += 1;
+        let jerk = if tried % 2 == 0 { default_jerk } else { 1e6 };
+        let Some(text) = fast_line(&mut rng, jerk, tried % 3 == 0) else {
+            continue;
+        };
+        let (loaded, outcome) = plan_text(&text);
+        let Some(trajectory) = outcome.trajectory.as_ref() else {
+            // Out of reach or through a singularity: said at the place, not planned.
+            assert!(
+                outcome
+                    .diagnostics
+                    .iter()
+                    .any(armscript::diagnostic::Diagnostic::is_error),
+                "{text}"
+            );
+            continue;
+        };
+        planned_lines += 1;
+        let (position, velocity, acceleration) = sampled_peaks(trajectory, &robot);
+        assert!(position <= LIMIT_TOLERANCE, "{text}\n{position}");
+        assert!(velocity <= 1.0, "{text}\nspeed ratio {velocity}");
+        assert!(
+            acceleration <= 1.0,
+            "{text}\nacceleration ratio {acceleration}"
+        );
+        // The planner bounds the jerk from q''' on its grid (a difference of q''); measured
+        // from IK it may differ by the grid's error.
+        let jerk_ratio = line_jerk_peak(trajectory, jerk.to_radians());
+        assert!(
+            jerk_ratio <= 1.02,
+            "{text}\njerk at {jerk_ratio} of the setting"
+        );
+        let (q, qd, qdd) = join_jumps(trajectory);
+        assert!(
+            q < 1e-9 && qd < 1e-8 && qdd < 1e-6,
+            "{text}\njumps {q} {qd} {qdd}"
+        );
+        // The joints are IK at the ideal pose itself, so the tool is on the line to the IK's
+        // accuracy (closed form, 1e-9 mm and better), far inside the check's 0.01 mm.
+        let (mm, rad, _) = line_errors(&loaded, trajectory);
+        assert!(
+            mm <= 1e-6 && rad <= 1e-8,
+            "{text}\nline off by {mm} mm, {rad} rad"
+        );
+    }
+    assert!(planned_lines >= 12, "{planned_lines} of {tried}");
+}

@@ -2,7 +2,7 @@
 """How close `arm plan` comes to the time-optimal references: ruckig for joint moves, toppra
 for lines. A comparison for docs/planning.md, never part of the product or of `cargo test`.
 
-    python3 -m venv /tmp/venv && /tmp/venv/bin/pip install ruckig toppra
+    python3 -m venv /tmp/venv && /tmp/venv/bin/pip install ruckig toppra numpy
     cargo build --release
     /tmp/venv/bin/python benches/compare/compare.py [--cases 200] [--seed 1]
 
@@ -153,7 +153,9 @@ def toppra_duration(q, p):
 
 
 def lines(rng, cases, jerk):
-    ratios, spans, failed = [], [], 0
+    """Ratios to toppra's duration, and to toppra's duration plus the ramp a/j a jerk limit
+    adds to a speed change (what a jerk-limited optimum is near)."""
+    ratios, ramped, spans, failed = [], [], [], 0
     with tempfile.TemporaryDirectory() as tmp:
         samples = str(pathlib.Path(tmp) / "line.csv")
         for _ in range(50 * cases):
@@ -176,6 +178,7 @@ def lines(rng, cases, jerk):
             reference = toppra_duration(q, p)
             if reference:
                 ratios.append(ours / reference)
+                ramped.append(ours / (reference + A / jerk))
                 spans.append((math.dist(a, b), ours))
             else:
                 failed += 1
@@ -184,7 +187,7 @@ def lines(rng, cases, jerk):
         f"  lines of {min(lengths):.0f} to {max(lengths):.0f} mm taking {min(durations):.2f} to "
         f"{max(durations):.2f} s; toppra could not time {failed} more (left out)"
     )
-    return ratios
+    return ratios, ramped
 
 
 def summary(name, ratios):
@@ -200,18 +203,22 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cases", type=int, default=200)
     parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--lines-only", action="store_true", help="skip the joint moves")
     args = parser.parse_args()
     if not ARM.exists():
         sys.exit("build first: cargo build --release")
     rng = random.Random(args.seed)
     print(f"limits: {V} deg/s, {A} deg/s^2, default jerk {J} deg/s^3; ratio = arm / reference")
-    time_sync, phase_sync = joint_moves(rng, args.cases, J)
-    summary("moveJ vs ruckig, time-synchronized (the optimum)", time_sync)
-    summary("moveJ vs ruckig, phase-synchronized (straight in joints)", phase_sync)
+    if not args.lines_only:
+        time_sync, phase_sync = joint_moves(rng, args.cases, J)
+        summary("moveJ vs ruckig, time-synchronized (the optimum)", time_sync)
+        summary("moveJ vs ruckig, phase-synchronized (straight in joints)", phase_sync)
+        print()
     free = 1e9
-    print()
-    summary("moveL, jerk not binding, vs toppra (same problem)", lines(rng, args.cases, free))
-    summary(f"moveL, jerk {J:g} deg/s^3, vs toppra (no jerk limit)", lines(rng, args.cases, J))
+    summary("moveL, jerk not binding, vs toppra (same problem)", lines(rng, args.cases, free)[0])
+    jerked, ramped = lines(rng, args.cases, J)
+    summary(f"moveL, jerk {J:g} deg/s^3, vs toppra (no jerk limit)", jerked)
+    summary(f"moveL, jerk {J:g} deg/s^3, vs toppra + a/j ({A / J:g} s)", ramped)
 
 
 if __name__ == "__main__":

@@ -236,20 +236,35 @@ impl LinePath {
         &self.grid
     }
 
-    /// The grid point nearest `u`, and the interpolated `q'` and `q''` there.
-    pub(super) fn grid_at(&self, u: f64) -> (Joints, Joints, Joints) {
+    /// `q'`, `q''` and `q'''` at `u`: the first two interpolated linearly between grid points,
+    /// the third the slope of `q''` between them (so that it is the derivative of the `q''`
+    /// given).
+    pub(super) fn rates_at(&self, u: f64) -> (Joints, Joints, Joints) {
+        let (_, dq, ddq, dddq) = self.interpolated(u);
+        (dq, ddq, dddq)
+    }
+
+    /// The grid point nearest `u`, `q'`, `q''` and `q'''` there.
+    fn interpolated(&self, u: f64) -> (Joints, Joints, Joints, Joints) {
         let n = self.grid.len() - 1;
         let x = (u.clamp(0.0, 1.0) * n as f64).min(n as f64);
         let k = (x.floor() as usize).min(n.saturating_sub(1));
         let f = x - k as f64;
         let (a, b) = (&self.grid[k], &self.grid[(k + 1).min(n)]);
         let nearest = if f < 0.5 { a.q } else { b.q };
-        (nearest, a.dq.lerp(&b.dq, f), a.ddq.lerp(&b.ddq, f))
+        (
+            nearest,
+            a.dq.lerp(&b.dq, f),
+            a.ddq.lerp(&b.ddq, f),
+            (b.ddq - a.ddq) * n as f64,
+        )
     }
 
-    /// The joint state at `u` moving at `u-dot` and `u-ddot`: IK at the pose itself.
-    pub fn state_at(&self, u: f64, ud: f64, udd: f64) -> JointState {
-        let (hint, dq_grid, ddq_grid) = self.grid_at(u);
+    /// The joint state at `u` moving at `u-dot`, `u-ddot` and `u-dddot`: IK at the pose
+    /// itself; the jerk `q' u-dddot + 3 q'' u-dot u-ddot + q''' u-dot^3` with `q'''` from the
+    /// grid.
+    pub fn state_at(&self, u: f64, ud: f64, udd: f64, uddd: f64) -> JointState {
+        let (hint, dq_grid, ddq_grid, dddq) = self.interpolated(u);
         let q = self
             .robot
             .ik_on_branch(&self.pose_at(u), self.branch, &hint)
@@ -259,7 +274,7 @@ impl LinePath {
             q,
             qd: dq * ud,
             qdd: ddq * (ud * ud) + dq * udd,
-            qddd: Joints::zeros(),
+            qddd: dq * uddd + ddq * (3.0 * ud * udd) + dddq * (ud * ud * ud),
         }
     }
 

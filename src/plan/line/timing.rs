@@ -1,29 +1,64 @@
 //! The line's timing: how fast the tool goes along its path ([`super::path`]) so that neither
-//! the linear settings nor any joint's velocity or acceleration limit is exceeded anywhere.
+//! the linear settings nor any joint's speed, acceleration or jerk limit is exceeded anywhere.
 //!
-//! The path is cut into zones; each zone has a speed cap (the linear speed, every joint's
-//! speed limit through `q'`, and a cap from `q''` that leaves half of each joint's acceleration
-//! for speeding up) and an acceleration cap (what the joints have left), taken over the zone and
-//! its neighbours' grid points. Zone boundary speeds are chosen by a backward and a forward pass
-//! (each zone can change between them), and each zone is a jerk-limited [`SCurve`], so the line
-//! slows down exactly where the joints need it. The result is then sampled and any zone that
-//! still overshoots is tightened and re-planned.
+//! Two ways, the first that holds:
+//!
+//! - **The linear settings' S-curve.** One jerk-limited [`SCurve`] over the whole line under
+//!   the linear speed, acceleration and path jerk: the time optimum under the linear settings
+//!   alone, so the optimum outright whenever the joints keep their limits along it (checked
+//!   by sampling). A line held to its written speed runs exactly at it.
+//! - **The phase plane, averaged.** Where the joints bind: the time-optimal profile on the
+//!   grid under every joint's speed and acceleration and the linear caps
+//!   ([`super::phase_plane`]), averaged over a window of `tau` seconds ([`super::jerk`]) so that
+//!   the path acceleration ramps and the joints' jerk is bounded. `tau` starts at the ramp time
+//!   the jerk setting gives a joint's full acceleration (`a / j`); sampling then checks every
+//!   joint's speed, acceleration and jerk (`q' u-dddot + 3 q'' u-dot u-ddot + q''' u-dot^3`),
+//!   widens the window where the ramps make the jerk too high, and slows the profile down
+//!   locally (its limits scaled at the grid points the window saw) where the average crosses
+//!   the curvature of the limit curve. What still exceeds after the last round is stretched
+//!   in time by the factor that brings it within.
 
 use std::sync::Arc;
 
+use super::jerk::{Averaged, Progress};
 use super::path::LinePath;
+use super::phase_plane::{self, PlaneLimits, Rates};
 use crate::plan::scurve::{ProfileLimits, SCurve};
 use crate::plan::spline::JointState;
 use crate::robot::{DOF, Joints};
 
-/// Fraction of the limits the zone caps use, against variation between grid points.
-const ZONE_SAFETY: f64 = 0.97;
+/// The share of each joint speed and acceleration limit the sampled check allows: the rest
+/// covers the grid's interpolation of `q'` and `q''` and the time between samples.
+const USE: f64 = 0.998;
 
-/// Grid points per zone (before merging zones with equal caps).
-const GRID_PER_ZONE: usize = 10;
+/// The share of each joint's jerk limit the sampled check allows (`q'''` is a difference of
+/// grid values, rougher than `q'` and `q''`).
+const USE_JERK: f64 = 0.98;
 
-/// Re-planning rounds when sampling finds a zone over its limits.
-const TIGHTEN_ROUNDS: usize = 12;
+/// The most the window widens by in one round.
+const WIDEN_STEP: f64 = 1.25;
+
+/// A sample is over its share when it exceeds it by more than this ratio (rounding: the phase
+/// plane itself is planned to the shares exactly).
+const SLACK: f64 = 1e-6;
+
+/// Time between the check's samples, s.
+const CHECK_PERIOD: f64 = 2.5e-4;
+
+/// The most samples one check takes (a long line is checked more sparsely).
+const MAX_CHECK_SAMPLES: usize = 40_000;
+
+/// Rounds of checking and tightening before the remaining excess is stretched out.
+const TIGHTEN_ROUNDS: usize = 16;
+
+/// The shortest averaging window, s: a jerk so high that it never binds.
+const MIN_WINDOW: f64 = 1e-6;
+
+/// Fewest grid intervals of the phase plane.
+const MIN_PLANE_GRID: usize = 32;
+
+/// At most this share of the line is spent in the constant-speed phases at its ends.
+const END_ROOM: f64 = 0.5;
 
 /// The limits a line is timed under.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -32,25 +67,22 @@ pub struct LineLimits {
     pub speed: f64,
     /// Tool acceleration along the line, mm/s^2.
     pub accel: f64,
-    /// Per joint: speed and acceleration limits (jerk unused).
+    /// Per joint: speed, acceleration and jerk limits.
     pub joints: [ProfileLimits; DOF],
-    /// Path jerk per unit of path acceleration (1/s): the ramp the joints' jerk setting implies.
+    /// Path jerk per unit of path acceleration (1/s): the ramp the joints' jerk setting implies,
+    /// and with the linear acceleration the tool's jerk along the line.
     pub jerk_per_accel: f64,
 }
 
-/// One zone of the line, from `u0`, timed by one profile.
-#[derive(Clone, Copy, Debug, PartialEq)]
-struct Zone {
-    u0: f64,
-    start: f64,
-    profile: SCurve,
-}
-
-/// Speed and acceleration caps of a zone, in `u` units.
-#[derive(Clone, Copy, Debug, PartialEq)]
-struct Caps {
-    speed: f64,
-    accel: f64,
+/// How the line is timed.
+#[derive(Clone, Debug)]
+enum Timing {
+    /// Does not move.
+    Still,
+    /// One S-curve in `u` (distance 1) under the linear settings.
+    Curve(Box<SCurve>),
+    /// The averaged phase-plane profile.
+    Averaged(Averaged),
 }
 
 /// A timed line.
@@ -58,8 +90,54 @@ struct Caps {
 pub struct LineProfile {
     /// Shared: a line planned again (other entry or exit speeds) keeps its path.
     path: Arc<LinePath>,
-    zones: Vec<Zone>,
-    duration: f64,
+    timing: Timing,
+}
+
+/// How much of its limits a joint uses at one sample (the worst joint for each).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct Usage {
+    speed: f64,
+    accel: f64,
+    jerk: f64,
+    /// The share of the worst jerk that is the path's own (`q' u-dddot`), which a wider
+    /// window lowers.
+    path_jerk_share: f64,
+}
+
+impl Usage {
+    /// Joint usage at `p` under `limits`.
+    fn at(path: &LinePath, limits: &LineLimits, p: &Progress) -> Usage {
+        let (dq, ddq, dddq) = path.rates_at(p.u);
+        let mut out = Usage::default();
+        for (i, l) in limits.joints.iter().enumerate() {
+            let v = (dq[i] * p.ud).abs() / l.v;
+            let a = (ddq[i] * p.ud * p.ud + dq[i] * p.udd).abs() / l.a;
+            let own = dq[i] * p.uddd;
+            let jerk = own + 3.0 * ddq[i] * p.ud * p.udd + dddq[i] * p.ud * p.ud * p.ud;
+            let j = jerk.abs() / l.j;
+            out.speed = out.speed.max(v);
+            out.accel = out.accel.max(a);
+            if j > out.jerk {
+                out.jerk = j;
+                out.path_jerk_share = own.abs() / jerk.abs().max(1e-300);
+            }
+        }
+        out
+    }
+
+    /// The factor the motion would have to be slowed down by (in time) for this sample to be
+    /// within the shares the check allows.
+    fn stretch(&self) -> f64 {
+        (self.speed / USE)
+            .max((self.accel / USE).sqrt())
+            .max((self.jerk / USE_JERK).cbrt())
+    }
+}
+
+/// The times the check samples a motion of `duration` at.
+fn check_times(duration: f64) -> impl Iterator<Item = f64> {
+    let n = ((duration / CHECK_PERIOD).ceil() as usize).clamp(16, MAX_CHECK_SAMPLES);
+    (0..=n).map(move |k| duration * k as f64 / n as f64)
 }
 
 impl LineProfile {
@@ -70,12 +148,9 @@ impl LineProfile {
         if path.is_still() {
             return LineProfile {
                 path,
-                zones: Vec::new(),
-                duration: 0.0,
+                timing: Timing::Still,
             };
         }
-        let fine = zone_bounds(path.grid().len() - 1);
-        let (bounds, mut caps) = merged(&fine, &zone_caps(&path, limits, &fine));
         // Path speeds to path-parameter speeds.
         let extent = path.extent();
         let per_mm = |speed: f64| {
@@ -87,53 +162,39 @@ impl LineProfile {
                 0.0
             }
         };
-        let mut zones = Vec::new();
-        for _ in 0..TIGHTEN_ROUNDS {
-            zones = schedule(
-                &bounds,
-                &caps,
-                limits.jerk_per_accel,
-                per_mm(entry),
-                per_mm(exit),
-            );
-            let over = overshoot(&path, &zones, limits);
-            if over.iter().all(|(v, a)| *v <= 1.0 && *a <= 1.0) {
-                break;
-            }
-            for (cap, (v, a)) in caps.iter_mut().zip(over) {
-                if v > 1.0 {
-                    cap.speed /= v * 1.01;
+        let (entry, exit) = (per_mm(entry), per_mm(exit));
+        let timing = if let Some(curve) = linear_curve(&path, limits, entry, exit) {
+            Timing::Curve(Box::new(curve))
+        } else {
+            let averaged = averaged(&path, limits, entry, exit);
+            match one_zone(&path, limits, entry, exit) {
+                Some(curve) if curve.duration() < averaged.duration() => {
+                    Timing::Curve(Box::new(curve))
                 }
-                if a > 1.0 {
-                    cap.accel /= a * 1.01;
-                    cap.speed /= (a * 1.01).sqrt();
-                }
+                _ => Timing::Averaged(averaged),
             }
-        }
-        let duration = zones.last().map_or(0.0, |z| z.start + z.profile.duration());
-        LineProfile {
-            path,
-            zones,
-            duration,
-        }
+        };
+        LineProfile { path, timing }
     }
 
     /// The same line `factor` (>= 1) times slower (for `in D`).
     #[must_use]
     pub fn stretched(mut self, factor: f64) -> LineProfile {
-        let mut t = 0.0;
-        for z in &mut self.zones {
-            z.profile = z.profile.stretched(factor);
-            z.start = t;
-            t += z.profile.duration();
+        match &mut self.timing {
+            Timing::Still => {}
+            Timing::Curve(c) => **c = c.stretched(factor),
+            Timing::Averaged(a) => a.stretch(factor),
         }
-        self.duration = t;
         self
     }
 
     /// Duration, s.
     pub fn duration(&self) -> f64 {
-        self.duration
+        match &self.timing {
+            Timing::Still => 0.0,
+            Timing::Curve(c) => c.duration(),
+            Timing::Averaged(a) => a.duration(),
+        }
     }
 
     /// The path.
@@ -143,12 +204,20 @@ impl LineProfile {
 
     /// Rate of the path parameter `u` at the start, 1/s.
     pub fn entry_rate(&self) -> f64 {
-        self.zones.first().map_or(0.0, |z| z.profile.start_speed())
+        match &self.timing {
+            Timing::Still => 0.0,
+            Timing::Curve(c) => c.start_speed(),
+            Timing::Averaged(a) => a.entry_rate(),
+        }
     }
 
     /// Rate of the path parameter `u` at the end, 1/s.
     pub fn exit_rate(&self) -> f64 {
-        self.zones.last().map_or(0.0, |z| z.profile.end_speed())
+        match &self.timing {
+            Timing::Still => 0.0,
+            Timing::Curve(c) => c.end_speed(),
+            Timing::Averaged(a) => a.exit_rate(),
+        }
     }
 
     /// Path speed at the start ([`LinePath::extent`] per second): what lines flying into each
@@ -164,22 +233,27 @@ impl LineProfile {
 
     /// Path parameter `u`, its rate and acceleration at time `t`.
     pub fn progress(&self, t: f64) -> (f64, f64, f64) {
-        let Some(last) = self.zones.last() else {
-            return (1.0, 0.0, 0.0);
-        };
-        let index = self
-            .zones
-            .partition_point(|z| z.start <= t)
-            .saturating_sub(1);
-        let z = self.zones.get(index).unwrap_or(last);
-        let s = z.profile.sample(t - z.start);
-        (z.u0 + s.s, s.v, s.a)
+        let p = self.progress_with_jerk(t);
+        (p.u, p.ud, p.udd)
+    }
+
+    /// Path parameter, rate, acceleration and jerk at time `t`.
+    fn progress_with_jerk(&self, t: f64) -> Progress {
+        match &self.timing {
+            Timing::Still => Progress {
+                u: 1.0,
+                ud: 0.0,
+                udd: 0.0,
+                uddd: 0.0,
+            },
+            Timing::Curve(c) => curve_progress(c, t),
+            Timing::Averaged(a) => a.at(t),
+        }
     }
 
     /// Joint state at time `t`.
     pub fn sample(&self, t: f64) -> JointState {
-        let (u, ud, udd) = self.progress(t);
-        if self.zones.is_empty() {
+        if matches!(self.timing, Timing::Still) {
             let q = self.path.grid()[0].q;
             return JointState {
                 q,
@@ -188,168 +262,455 @@ impl LineProfile {
                 qddd: Joints::zeros(),
             };
         }
-        self.path.state_at(u, ud, udd)
+        let p = self.progress_with_jerk(t);
+        self.path.state_at(p.u, p.ud, p.udd, p.uddd)
     }
 }
 
-/// Grid index ranges of the zones, before merging.
-fn zone_bounds(steps: usize) -> Vec<(usize, usize)> {
-    let count = (steps / GRID_PER_ZONE).max(1);
-    (0..count)
-        .map(|z| (z * steps / count, (z + 1) * steps / count))
-        .collect()
+/// An S-curve's state as path progress.
+fn curve_progress(c: &SCurve, t: f64) -> Progress {
+    let s = c.sample(t);
+    Progress {
+        u: s.s.clamp(0.0, 1.0),
+        ud: s.v,
+        udd: s.a,
+        uddd: s.j,
+    }
 }
 
-/// Neighbouring zones whose caps agree within this ratio are merged (taking the lower caps), so
-/// that speeding up is not interrupted at every zone boundary.
-const MERGE_RATIO: f64 = 0.95;
+/// The linear settings in `u` units: speed, acceleration, jerk (infinite for a line that
+/// only turns the tool).
+fn linear_caps(path: &LinePath, limits: &LineLimits) -> (f64, f64, f64) {
+    let length = path.length();
+    if length > 0.0 {
+        let accel = limits.accel / length;
+        (limits.speed / length, accel, accel * limits.jerk_per_accel)
+    } else {
+        (f64::INFINITY, f64::INFINITY, f64::INFINITY)
+    }
+}
 
-/// Zones merged where their caps agree.
-fn merged(bounds: &[(usize, usize)], caps: &[Caps]) -> (Vec<(usize, usize)>, Vec<Caps>) {
-    let mut out_bounds: Vec<(usize, usize)> = Vec::new();
-    let mut out_caps: Vec<Caps> = Vec::new();
-    for (b, c) in bounds.iter().zip(caps) {
-        let close = |x: f64, y: f64| x.min(y) >= MERGE_RATIO * x.max(y);
-        match (out_bounds.last_mut(), out_caps.last_mut()) {
-            (Some(last_b), Some(last_c))
-                if close(last_c.speed, c.speed) && close(last_c.accel, c.accel) =>
-            {
-                last_b.1 = b.1;
-                last_c.speed = last_c.speed.min(c.speed);
-                last_c.accel = last_c.accel.min(c.accel);
+/// The one S-curve under the linear settings, when every joint keeps its limits along it.
+fn linear_curve(path: &LinePath, limits: &LineLimits, entry: f64, exit: f64) -> Option<SCurve> {
+    let (v, a, j) = linear_caps(path, limits);
+    if !(v.is_finite() && a.is_finite() && j.is_finite()) {
+        return None;
+    }
+    let caps = ProfileLimits { v, a, j };
+    let v0 = entry.min(v);
+    let v1 = exit
+        .min(v)
+        .min(SCurve::max_speed_change(1.0, v0, &caps) * (1.0 - 1e-9));
+    let curve = SCurve::plan(1.0, v0, v1, &caps)?;
+    check_times(curve.duration())
+        .all(|t| Usage::at(path, limits, &curve_progress(&curve, t)).stretch() <= 1.0)
+        .then_some(curve)
+}
+
+/// Rounds of the one-zone S-curve's caps lowered by what its check found.
+const ONE_ZONE_ROUNDS: usize = 4;
+
+/// One S-curve under constant caps, the worst over the whole line (each joint's speed
+/// through `q'`, half its acceleration for the `q'' u-dot^2` term and the rest for speeding
+/// up, the jerk the setting gives that acceleration), lowered until the check passes; only
+/// when it enters and leaves at the rates asked (so that joins get what they asked for).
+/// Short lines whose joints swing from speeding up to slowing down are sometimes faster so
+/// than averaged.
+fn one_zone(path: &LinePath, limits: &LineLimits, entry: f64, exit: f64) -> Option<SCurve> {
+    let (speed, accel, jerk) = linear_caps(path, limits);
+    let mut v = speed;
+    for p in path.grid() {
+        for (i, l) in limits.joints.iter().enumerate() {
+            v = v
+                .min(USE * l.v / p.dq[i].abs())
+                .min((0.5 * USE * l.a / p.ddq[i].abs()).sqrt());
+        }
+    }
+    let mut a = accel;
+    for p in path.grid() {
+        for (i, l) in limits.joints.iter().enumerate() {
+            a = a.min((USE * l.a - p.ddq[i].abs() * v * v) / p.dq[i].abs());
+        }
+    }
+    let mut caps = ProfileLimits {
+        v,
+        a,
+        j: jerk.min(a * limits.jerk_per_accel),
+    };
+    for _ in 0..ONE_ZONE_ROUNDS {
+        if !(caps.v > 0.0 && caps.a > 0.0 && caps.j > 0.0) || entry > caps.v || exit > caps.v {
+            return None;
+        }
+        let curve = SCurve::plan(1.0, entry, exit, &caps)?;
+        let factor = check_times(curve.duration())
+            .map(|t| Usage::at(path, limits, &curve_progress(&curve, t)).stretch())
+            .fold(0.0, f64::max);
+        if factor <= 1.0 {
+            return Some(curve);
+        }
+        let f = factor * 1.001;
+        caps = ProfileLimits {
+            v: caps.v / f,
+            a: caps.a / (f * f),
+            j: caps.j / (f * f * f),
+        };
+    }
+    None
+}
+
+/// The phase-plane profile averaged, checked and tightened until every joint keeps its limits.
+fn averaged(path: &LinePath, limits: &LineLimits, entry: f64, exit: f64) -> Averaged {
+    let n = path.grid().len() - 1;
+    let (speed, accel, linear_jerk) = linear_caps(path, limits);
+    // The joints' limits at the shares the check allows, so that the profile where it runs at
+    // a joint's limit passes.
+    let plane = PlaneLimits {
+        speed,
+        accel,
+        v: limits.joints.map(|l| l.v * USE),
+        a: limits.joints.map(|l| l.a * USE),
+        j: limits.joints.map(|l| l.j * USE_JERK),
+    };
+    // The ramp time of a joint's full acceleration at its jerk (at the shares planned to).
+    let tau = limits
+        .joints
+        .iter()
+        .map(|l| l.a * USE / (l.j * USE_JERK))
+        .fold(MIN_WINDOW, f64::max);
+    let mut shape = Shape {
+        scale: vec![1.0; n + 1],
+        ceiling: vec![f64::INFINITY; n + 1],
+        tau,
+    };
+    let (mut v0, mut v1) = (entry, exit);
+    let mut profile = build(path, &plane, &shape, &mut v0, &mut v1);
+    for _ in 0..TIGHTEN_ROUNDS {
+        let mut next = shape.clone();
+        let mut over = false;
+        // Slowing down for the jerk's own terms waits while the window widens: a wider window
+        // changes the profile everywhere.
+        let mut jerk_slow = Vec::new();
+        for t in check_times(profile.duration()) {
+            let p = profile.at(t);
+            let usage = Usage::at(path, limits, &p);
+            let jerk_over = usage.jerk / USE_JERK / (1.0 + SLACK);
+            let linear_over = p.uddd.abs() / linear_jerk / (1.0 + SLACK);
+            let local = (usage.speed / USE).max((usage.accel / USE).sqrt()) / (1.0 + SLACK);
+            let (a, b) = profile.span_at(t);
+            let lo = ((a.min(p.u) * n as f64).floor() as usize).saturating_sub(1);
+            let hi = ((b.max(p.u) * n as f64).ceil() as usize + 1).min(n);
+            if linear_over > 1.0 || (jerk_over > 1.0 && usage.path_jerk_share >= 0.5) {
+                // A change of acceleration too large for the window: a wider one, by steps
+                // (only the path's own term falls with it).
+                let by = jerk_over.max(linear_over).min(WIDEN_STEP);
+                next.tau = next.tau.max(shape.tau * by * 1.002);
+            } else if jerk_over > 1.0 {
+                jerk_slow.push((lo, hi, jerk_over.cbrt()));
             }
-            _ => {
-                out_bounds.push(*b);
-                out_caps.push(*c);
+            if local > 1.0 {
+                for k in lo..=hi {
+                    next.scale[k] = next.scale[k].min(shape.scale[k] / (local * 1.002));
+                }
+            }
+            over |= local > 1.0 || jerk_over > 1.0 || linear_over > 1.0;
+        }
+        if next.tau <= shape.tau {
+            for (lo, hi, by) in jerk_slow {
+                for k in lo..=hi {
+                    next.scale[k] = next.scale[k].min(shape.scale[k] / (by * 1.002));
+                }
+            }
+        }
+        if !over {
+            return profile;
+        }
+        shape = next;
+        (v0, v1) = (entry, exit);
+        profile = build(path, &plane, &shape, &mut v0, &mut v1);
+    }
+    // What still exceeds: slowed down in time as a whole.
+    let factor = check_times(profile.duration())
+        .map(|t| {
+            let p = profile.at(t);
+            Usage::at(path, limits, &p)
+                .stretch()
+                .max((p.uddd.abs() / linear_jerk).cbrt())
+        })
+        .fold(1.0, f64::max);
+    if factor > 1.0 {
+        profile.stretch(factor * 1.001);
+    }
+    profile
+}
+
+/// What the tightening has changed: per grid point of the path a scale of the joints' limits
+/// and a ceiling on `u-dot^2` (none set yet: a plateau there would let the window stay at
+/// `a / j` where the path swings from speeding up to slowing down), and the window.
+#[derive(Clone, Debug, PartialEq)]
+struct Shape {
+    scale: Vec<f64>,
+    ceiling: Vec<f64>,
+    tau: f64,
+}
+
+/// The averaged profile for window `shape.tau`, entering at most at `entry` and leaving at most at
+/// `exit` (lowered to what the profile can do: the phases of constant speed at the ends must
+/// keep every joint's limits and fit in the line, and the phase plane may not reach them).
+fn build(
+    path: &LinePath,
+    plane: &PlaneLimits,
+    shape: &Shape,
+    entry: &mut f64,
+    exit: &mut f64,
+) -> Averaged {
+    let n = path.grid().len() - 1;
+    let (scale, ceiling, tau) = (&shape.scale, &shape.ceiling, shape.tau);
+    let h = 0.5 * tau;
+    // The lower of the two grid points' values around `u`.
+    let at = |values: &[f64], u: f64| {
+        let x = u.clamp(0.0, 1.0) * n as f64;
+        let k = (x.floor() as usize).min(n);
+        values[k].min(values[(k + 1).min(n)])
+    };
+    let scale_at = |u: f64| at(scale, u);
+    let cruise_cap = |from: f64, to: f64| -> f64 {
+        let (ka, kb) = (
+            (from * n as f64).floor() as usize,
+            ((to * n as f64).ceil() as usize).min(n),
+        );
+        let mut cap = plane
+            .speed
+            .min(at(ceiling, from).sqrt())
+            .min(at(ceiling, to).sqrt());
+        for k in ka..=kb {
+            let u = (k as f64 / n as f64).clamp(from, to);
+            let (dq, ddq, dddq) = path.rates_at(u);
+            let s = scale_at(u);
+            for i in 0..DOF {
+                cap = cap
+                    .min(plane.v[i] * s / dq[i].abs())
+                    .min((plane.a[i] * s * s / ddq[i].abs()).sqrt())
+                    .min((plane.j[i] * s * s * s / dddq[i].abs()).cbrt());
+            }
+        }
+        cap
+    };
+    let grid = n.max(MIN_PLANE_GRID);
+    for attempt in 0..8 {
+        if attempt == 7 {
+            (*entry, *exit) = (0.0, 0.0);
+        }
+        // Unbounded (a line meeting another before they agree): what the end point allows.
+        *entry = entry.min(cruise_cap(0.0, 0.0));
+        *exit = exit.min(cruise_cap(1.0, 1.0));
+        let room = (*entry + *exit) * h;
+        if room > END_ROOM {
+            *entry *= END_ROOM / room;
+            *exit *= END_ROOM / room;
+        }
+        // The constant-speed ends keep the limits.
+        *entry = entry.min(cruise_cap(0.0, *entry * h));
+        *exit = exit.min(cruise_cap(1.0 - *exit * h, 1.0));
+        let (ua, ub) = (*entry * h, 1.0 - *exit * h);
+        let rates: Vec<Rates> = (0..=grid)
+            .map(|k| {
+                let u = ua + (ub - ua) * k as f64 / grid as f64;
+                let (dq, ddq, dddq) = path.rates_at(u);
+                Rates { dq, ddq, dddq }
+            })
+            .collect();
+        let place = |k: usize| ua + (ub - ua) * k as f64 / grid as f64;
+        let scales: Vec<f64> = (0..=grid).map(|k| scale_at(place(k))).collect();
+        let ceilings: Vec<f64> = (0..=grid).map(|k| at(ceiling, place(k))).collect();
+        let knots =
+            phase_plane::optimal((ua, ub), &rates, (&scales, &ceilings), plane, *entry, *exit);
+        let got_entry = knots.first().map_or(0.0, |k| k.x.max(0.0).sqrt());
+        let got_exit = knots.last().map_or(0.0, |k| k.x.max(0.0).sqrt());
+        let short = |got: f64, want: f64| got < want * (1.0 - 1e-9);
+        if attempt < 7 && (short(got_entry, *entry) || short(got_exit, *exit)) {
+            if short(got_entry, *entry) {
+                *entry = got_entry * (1.0 - 1e-6);
+            }
+            if short(got_exit, *exit) {
+                *exit = got_exit * (1.0 - 1e-6);
+            }
+            continue;
+        }
+        return Averaged::new(&knots, tau);
+    }
+    // Not reached: the last attempt returns.
+    Averaged::new(&[], tau)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::pose_from_xyz_euler;
+    use crate::lang::mission::DEFAULT_JOINT_JERK_DEG;
+    use crate::robot::Robot;
+    use rand::{RngExt, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// The arm's own limits with the linear caps lifted, so that the joints bind, and jerk
+    /// `jerk` (rad/s^3) per joint.
+    fn fast(robot: &Robot, jerk: f64) -> LineLimits {
+        let joints = robot.limits().map(|l| ProfileLimits {
+            v: l.max_velocity,
+            a: l.max_acceleration,
+            j: jerk,
+        });
+        let top = joints.iter().map(|l| l.a).fold(0.0, f64::max);
+        LineLimits {
+            speed: 1e6,
+            accel: 1e8,
+            joints,
+            jerk_per_accel: jerk / top,
+        }
+    }
+
+    /// Random lines with the tool pointing down, between reachable points of the workspace.
+    fn random_paths(seed: u64, count: usize) -> Vec<Arc<LinePath>> {
+        let robot = Robot::zju1();
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut out = Vec::new();
+        while out.len() < count {
+            let mut point = || {
+                [
+                    rng.random_range(200.0..380.0),
+                    rng.random_range(-200.0..200.0),
+                    rng.random_range(80.0..300.0),
+                ]
+            };
+            let (a, b) = (point(), point());
+            let down = [std::f64::consts::PI, 0.0, 0.0];
+            let Ok(start) = robot.ik_nearest(&pose_from_xyz_euler(a, down), &Joints::zeros())
+            else {
+                continue;
+            };
+            let branch = robot.branch_of(&start.joints).0;
+            if let Ok(path) =
+                LinePath::analyse(&robot, &start.joints, &pose_from_xyz_euler(b, down), branch)
+            {
+                if path.length() > 50.0 {
+                    out.push(Arc::new(path));
+                }
+            }
+        }
+        out
+    }
+
+    /// The worst ratio to each limit, sampled every 0.2 ms with IK at the pose (not the
+    /// grid), the jerk as the change of the sampled acceleration over 0.02 ms.
+    fn peaks(profile: &LineProfile, limits: &LineLimits) -> (f64, f64, f64) {
+        let dt = 2e-4;
+        let h = 2e-5;
+        let n = (profile.duration() / dt).ceil() as usize;
+        let mut worst = (0.0_f64, 0.0_f64, 0.0_f64);
+        for k in 0..=n {
+            let t = (k as f64 * dt).min(profile.duration());
+            let s = profile.sample(t);
+            let later = profile.sample((t + h).min(profile.duration()));
+            let dt_j = (t + h).min(profile.duration()) - t;
+            for (i, l) in limits.joints.iter().enumerate() {
+                worst.0 = worst.0.max(s.qd[i].abs() / l.v);
+                worst.1 = worst.1.max(s.qdd[i].abs() / l.a);
+                if dt_j > 0.0 {
+                    worst.2 = worst.2.max((later.qdd[i] - s.qdd[i]).abs() / dt_j / l.j);
+                }
+            }
+        }
+        worst
+    }
+
+    /// The simplest safe timing: one S-curve at the worst caps over the whole line (each
+    /// joint's speed through `q'`, half its acceleration for `q'' u-dot^2`, the rest for
+    /// speeding up): what the zone timing did with a single zone.
+    fn one_zone_reference(path: &LinePath, limits: &LineLimits) -> f64 {
+        let mut v = f64::INFINITY;
+        for p in path.grid() {
+            for (i, l) in limits.joints.iter().enumerate() {
+                v = v
+                    .min(l.v / p.dq[i].abs())
+                    .min((0.5 * l.a / p.ddq[i].abs()).sqrt());
+            }
+        }
+        let mut a = f64::INFINITY;
+        for p in path.grid() {
+            for (i, l) in limits.joints.iter().enumerate() {
+                a = a.min((l.a - p.ddq[i].abs() * v * v) / p.dq[i].abs());
+            }
+        }
+        let caps = ProfileLimits {
+            v,
+            a,
+            j: a * limits.jerk_per_accel,
+        };
+        SCurve::rest_to_rest(1.0, &caps).duration()
+    }
+
+    #[test]
+    fn random_fast_lines_keep_every_joint_limit_and_near_one_zone() {
+        let robot = Robot::zju1();
+        for (jerk, seed) in [(DEFAULT_JOINT_JERK_DEG.to_radians(), 7), (1e7, 8)] {
+            let limits = fast(&robot, jerk);
+            for path in random_paths(seed, 12) {
+                let profile = LineProfile::plan(Arc::clone(&path), &limits, 0.0, 0.0);
+                let (v, a, j) = peaks(&profile, &limits);
+                assert!(v <= 1.0 && a <= 1.0, "speed {v}, acceleration {a}");
+                // The jerk is planned from the grid's q''' (a difference of q'' between grid
+                // points) and measured here from IK itself.
+                assert!(j <= 1.02, "jerk {j}");
+                let reference = one_zone_reference(&path, &limits);
+                // Without a jerk limit the phase plane beats one zone outright (the planner
+                // keeps a share of each limit, `USE`, the reference does not). With one, the
+                // reference bounds only the path's share of the joints' jerk (`q' u-dddot`),
+                // not the terms of the speed (`3 q'' u-dot u-ddot + q''' u-dot^3`), so it may
+                // itself be over, and the averaging costs up to `2 a / j` where the joints
+                // swing from speeding up to slowing down: a looser bound.
+                let bound = if jerk > 1e6 { 1.0 } else { 1.1 };
+                assert!(
+                    profile.duration() <= bound * reference / USE,
+                    "{} s against one zone's {reference} s",
+                    profile.duration()
+                );
+                assert!(profile.progress(0.0) == (0.0, 0.0, 0.0));
+                assert!(profile.progress(profile.duration()) == (1.0, 0.0, 0.0));
             }
         }
     }
-    (out_bounds, out_caps)
-}
 
-/// Speed and acceleration caps per zone (in `u` units), from the grid points of the zone and
-/// its neighbours.
-fn zone_caps(path: &LinePath, limits: &LineLimits, bounds: &[(usize, usize)]) -> Vec<Caps> {
-    let length = path.length();
-    let last = path.grid().len() - 1;
-    bounds
-        .iter()
-        .map(|&(a, b)| {
-            let points = &path.grid()[a.saturating_sub(1)..=(b + 1).min(last)];
-            let linear = if length > 0.0 {
-                limits.speed / length
-            } else {
-                f64::INFINITY
-            };
-            let mut joints = f64::INFINITY;
-            for p in points {
-                for (i, l) in limits.joints.iter().enumerate() {
-                    if p.dq[i].abs() > 0.0 {
-                        joints = joints.min(l.v / p.dq[i].abs());
-                    }
-                    if p.ddq[i].abs() > 0.0 {
-                        joints = joints.min((0.5 * l.a / p.ddq[i].abs()).sqrt());
-                    }
-                }
-            }
-            // The safety is for what varies between grid points; the linear cap does not.
-            let speed = linear.min(joints * ZONE_SAFETY);
-            let mut accel = if length > 0.0 {
-                limits.accel / length
-            } else {
-                f64::INFINITY
-            };
-            for p in points {
-                for (i, l) in limits.joints.iter().enumerate() {
-                    if p.dq[i].abs() > 0.0 {
-                        let left = l.a * ZONE_SAFETY - p.ddq[i].abs() * speed * speed;
-                        accel = accel.min(left.max(0.0) / p.dq[i].abs());
-                    }
-                }
-            }
-            Caps { speed, accel }
-        })
-        .collect()
-}
-
-/// Boundary speeds by a backward and a forward pass, then one profile per zone.
-fn schedule(
-    bounds: &[(usize, usize)],
-    caps: &[Caps],
-    jerk_per_accel: f64,
-    entry: f64,
-    exit: f64,
-) -> Vec<Zone> {
-    let steps = bounds.last().map_or(1, |b| b.1) as f64;
-    let limits: Vec<ProfileLimits> = caps
-        .iter()
-        .map(|c| ProfileLimits {
-            v: c.speed,
-            a: c.accel.max(1e-12),
-            j: (c.accel * jerk_per_accel).max(1e-12),
-        })
-        .collect();
-    let n = bounds.len();
-    let mut speeds = vec![0.0; n + 1];
-    speeds[0] = entry.min(limits[0].v);
-    speeds[n] = exit.min(limits[n - 1].v);
-    for k in 1..n {
-        speeds[k] = limits[k - 1].v.min(limits[k].v);
+    /// Entered and left moving, a line starts and ends exactly at those rates with no path
+    /// acceleration, which is what joins read.
+    #[test]
+    #[allow(clippy::float_cmp)] // The ends are exact by construction.
+    fn a_line_entered_moving_starts_at_that_rate_without_acceleration() {
+        let robot = Robot::zju1();
+        let limits = fast(&robot, DEFAULT_JOINT_JERK_DEG.to_radians());
+        for path in random_paths(9, 6) {
+            let rest = LineProfile::plan(Arc::clone(&path), &limits, 0.0, 0.0);
+            // Half the peak path speed of the line from rest, in and out.
+            let peak = (0..=200)
+                .map(|k| rest.progress(rest.duration() * f64::from(k) / 200.0).1)
+                .fold(0.0, f64::max);
+            let speed = 0.5 * peak * path.extent();
+            let moving = LineProfile::plan(Arc::clone(&path), &limits, speed, speed);
+            let (u0, ud0, udd0) = moving.progress(0.0);
+            let (u1, ud1, udd1) = moving.progress(moving.duration());
+            assert!(u0 == 0.0 && udd0 == 0.0 && u1 == 1.0 && udd1 == 0.0);
+            assert!((ud0 - moving.entry_rate()).abs() < 1e-12);
+            assert!((ud1 - moving.exit_rate()).abs() < 1e-12);
+            assert!(moving.entry_speed() <= speed * (1.0 + 1e-12));
+            assert!(
+                moving.entry_speed() >= 0.5 * speed,
+                "{}",
+                moving.entry_speed()
+            );
+            // Just inside the ends, the motion carries on at the same rate.
+            let (u, ud, _) = moving.progress(1e-6);
+            assert!((u - ud0 * 1e-6).abs() < 1e-9 && (ud - ud0).abs() < 1e-6);
+            let (v, a, j) = peaks(&moving, &limits);
+            assert!(v <= 1.0 && a <= 1.0 && j <= 1.02, "{v} {a} {j}");
+            assert!(moving.duration() < rest.duration());
+        }
     }
-    let distance = |k: usize| (bounds[k].1 - bounds[k].0) as f64 / steps;
-    for k in (0..n).rev() {
-        speeds[k] = speeds[k].min(SCurve::max_speed_change(
-            distance(k),
-            speeds[k + 1],
-            &limits[k],
-        ));
-    }
-    for k in 0..n {
-        speeds[k + 1] =
-            speeds[k + 1].min(SCurve::max_speed_change(distance(k), speeds[k], &limits[k]));
-    }
-    let mut zones = Vec::with_capacity(n);
-    let mut t = 0.0;
-    for k in 0..n {
-        let d = distance(k);
-        let profile = SCurve::plan(d, speeds[k], speeds[k + 1], &limits[k])
-            .or_else(|| {
-                // Rounding at the feasibility boundary: leave a hair slower.
-                let v1 = speeds[k + 1]
-                    .min(SCurve::max_speed_change(d, speeds[k], &limits[k]) * (1.0 - 1e-9));
-                speeds[k + 1] = v1;
-                SCurve::plan(d, speeds[k], v1, &limits[k])
-            })
-            .unwrap_or_else(|| SCurve::rest_to_rest(d, &limits[k]));
-        zones.push(Zone {
-            u0: bounds[k].0 as f64 / steps,
-            start: t,
-            profile,
-        });
-        t += profile.duration();
-    }
-    zones
-}
-
-/// Per zone, the worst joint velocity and acceleration ratio to the limits, from the grid's
-/// `q'` and `q''` (the dense check later samples IK itself).
-fn overshoot(path: &LinePath, zones: &[Zone], limits: &LineLimits) -> Vec<(f64, f64)> {
-    zones
-        .iter()
-        .map(|z| {
-            let mut worst = (0.0_f64, 0.0_f64);
-            let samples = 48;
-            for k in 0..=samples {
-                let s = z
-                    .profile
-                    .sample(z.profile.duration() * f64::from(k) / f64::from(samples));
-                let (_, dq, ddq) = path.grid_at(z.u0 + s.s);
-                for (i, l) in limits.joints.iter().enumerate() {
-                    worst.0 = worst.0.max((dq[i] * s.v).abs() / l.v);
-                    worst.1 = worst.1.max((ddq[i] * s.v * s.v + dq[i] * s.a).abs() / l.a);
-                }
-            }
-            worst
-        })
-        .collect()
 }
