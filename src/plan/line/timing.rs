@@ -302,9 +302,34 @@ fn linear_curve(path: &LinePath, limits: &LineLimits, entry: f64, exit: f64) -> 
         .min(v)
         .min(SCurve::max_speed_change(1.0, v0, &caps) * (1.0 - 1e-9));
     let curve = SCurve::plan(1.0, v0, v1, &caps)?;
-    check_times(curve.duration())
-        .all(|t| Usage::at(path, limits, &curve_progress(&curve, t)).stretch() <= 1.0)
-        .then_some(curve)
+    if within_everywhere(path, limits, &caps)
+        || check_times(curve.duration())
+            .all(|t| Usage::at(path, limits, &curve_progress(&curve, t)).stretch() <= 1.0)
+    {
+        Some(curve)
+    } else {
+        None
+    }
+}
+
+/// Whether any motion along the path with `|u-dot|`, `|u-ddot|` and `|u-dddot|` within `caps`
+/// keeps every joint within the shares the check allows, bounded term by term at every grid
+/// interval's ends (`q'` and `q''` are linear between them, `q'''` constant): a line the linear
+/// settings hold well inside the joints' limits needs no sampling.
+fn within_everywhere(path: &LinePath, limits: &LineLimits, caps: &ProfileLimits) -> bool {
+    let n = path.grid().len() - 1;
+    let (v, a, j) = (caps.v, caps.a, caps.j);
+    path.grid().windows(2).all(|pair| {
+        let dddq = (pair[1].ddq - pair[0].ddq) * n as f64;
+        pair.iter().all(|p| {
+            limits.joints.iter().enumerate().all(|(i, l)| {
+                let (d, dd, ddd) = (p.dq[i].abs(), p.ddq[i].abs(), dddq[i].abs());
+                d * v <= USE * l.v
+                    && dd * v * v + d * a <= USE * l.a
+                    && d * j + 3.0 * dd * v * a + ddd * v * v * v <= USE_JERK * l.j
+            })
+        })
+    })
 }
 
 /// Rounds of the one-zone S-curve's caps lowered by what its check found.
