@@ -10,8 +10,10 @@
 //! - **The phase plane, averaged.** Where the joints bind: the time-optimal profile on the
 //!   grid under every joint's speed and acceleration and the linear caps
 //!   ([`super::phase_plane`]), averaged over a window of `tau` seconds ([`super::jerk`]) so that
-//!   the path acceleration ramps and the joints' jerk is bounded. `tau` starts at the ramp time
-//!   the jerk setting gives a joint's full acceleration (`a / j`); sampling then checks every
+//!   the path acceleration ramps and the joints' jerk is bounded; every peak and dip of the
+//!   speed is held constant for `tau` first (a ceiling, [`plateau_ceilings`]), so that the
+//!   window never sees full acceleration straight to full deceleration. `tau` starts at the
+//!   ramp time the jerk setting gives a joint's full acceleration (`a / j`); sampling checks every
 //!   joint's speed, acceleration and jerk (`q' u-dddot + 3 q'' u-dot u-ddot + q''' u-dot^3`),
 //!   widens the window where the ramps make the jerk too high, and slows the profile down
 //!   locally (its limits scaled at the grid points the window saw) where the average crosses
@@ -22,7 +24,7 @@ use std::sync::Arc;
 
 use super::jerk::{Averaged, Progress};
 use super::path::LinePath;
-use super::phase_plane::{self, PlaneLimits, Rates};
+use super::phase_plane::{self, Knot, PlaneLimits, Rates};
 use crate::plan::scurve::{ProfileLimits, SCurve};
 use crate::plan::spline::JointState;
 use crate::robot::{DOF, Joints};
@@ -36,7 +38,7 @@ const USE: f64 = 0.998;
 const USE_JERK: f64 = 0.98;
 
 /// The most the window widens by in one round.
-const WIDEN_STEP: f64 = 1.25;
+const WIDEN_STEP: f64 = 1.08;
 
 /// A sample is over its share when it exceeds it by more than this ratio (rounding: the phase
 /// plane itself is planned to the shares exactly).
@@ -49,7 +51,7 @@ const CHECK_PERIOD: f64 = 2.5e-4;
 const MAX_CHECK_SAMPLES: usize = 40_000;
 
 /// Rounds of checking and tightening before the remaining excess is stretched out.
-const TIGHTEN_ROUNDS: usize = 16;
+const TIGHTEN_ROUNDS: usize = 24;
 
 /// The shortest averaging window, s: a jerk so high that it never binds.
 const MIN_WINDOW: f64 = 1e-6;
@@ -166,7 +168,13 @@ impl LineProfile {
         let timing = if let Some(curve) = linear_curve(&path, limits, entry, exit) {
             Timing::Curve(Box::new(curve))
         } else {
-            let averaged = averaged(&path, limits, entry, exit);
+            let [first, second] =
+                WIDEN_SHARES.map(|share| averaged(&path, limits, entry, exit, share));
+            let averaged = if second.duration() < first.duration() {
+                second
+            } else {
+                first
+            };
             match one_zone(&path, limits, entry, exit) {
                 Some(curve) if curve.duration() < averaged.duration() => {
                     Timing::Curve(Box::new(curve))
@@ -383,8 +391,22 @@ fn one_zone(path: &LinePath, limits: &LineLimits, entry: f64, exit: f64) -> Opti
     None
 }
 
-/// The phase-plane profile averaged, checked and tightened until every joint keeps its limits.
-fn averaged(path: &LinePath, limits: &LineLimits, entry: f64, exit: f64) -> Averaged {
+/// The shares of the worst joint jerk that is the path's own term (`q' u-dddot`) from which an
+/// excess widens the window rather than slows the profile down where it is: the first suits
+/// lines whose excess is mostly the window's, the second lines whose joints' jerk near the
+/// peak speed is much the speed's own terms (a window widened for those costs its width on the
+/// whole line). Both are planned; the faster is kept.
+const WIDEN_SHARES: [f64; 2] = [0.5, 0.9];
+
+/// The phase-plane profile averaged, checked and tightened until every joint keeps its limits,
+/// the window widened for an excess whose path share is at least `widen_share`.
+fn averaged(
+    path: &LinePath,
+    limits: &LineLimits,
+    entry: f64,
+    exit: f64,
+    widen_share: f64,
+) -> Averaged {
     let n = path.grid().len() - 1;
     let (speed, accel, linear_jerk) = linear_caps(path, limits);
     // The joints' limits at the shares the check allows, so that the profile where it runs at
@@ -424,7 +446,7 @@ fn averaged(path: &LinePath, limits: &LineLimits, entry: f64, exit: f64) -> Aver
             let (a, b) = profile.span_at(t);
             let lo = ((a.min(p.u) * n as f64).floor() as usize).saturating_sub(1);
             let hi = ((b.max(p.u) * n as f64).ceil() as usize + 1).min(n);
-            if linear_over > 1.0 || (jerk_over > 1.0 && usage.path_jerk_share >= 0.5) {
+            if linear_over > 1.0 || (jerk_over > 1.0 && usage.path_jerk_share >= widen_share) {
                 // A change of acceleration too large for the window: a wider one, by steps
                 // (only the path's own term falls with it).
                 let by = jerk_over.max(linear_over).min(WIDEN_STEP);
@@ -469,8 +491,8 @@ fn averaged(path: &LinePath, limits: &LineLimits, entry: f64, exit: f64) -> Aver
 }
 
 /// What the tightening has changed: per grid point of the path a scale of the joints' limits
-/// and a ceiling on `u-dot^2` (none set yet: a plateau there would let the window stay at
-/// `a / j` where the path swings from speeding up to slowing down), and the window.
+/// and a ceiling on `u-dot^2` (none set by the tightening: the plateaus at the speed's peaks and
+/// dips are made by [`build`] for the window it builds with), and the window.
 #[derive(Clone, Debug, PartialEq)]
 struct Shape {
     scale: Vec<f64>,
@@ -547,8 +569,12 @@ fn build(
         let place = |k: usize| ua + (ub - ua) * k as f64 / grid as f64;
         let scales: Vec<f64> = (0..=grid).map(|k| scale_at(place(k))).collect();
         let ceilings: Vec<f64> = (0..=grid).map(|k| at(ceiling, place(k))).collect();
-        let knots =
+        let mut knots =
             phase_plane::optimal((ua, ub), &rates, (&scales, &ceilings), plane, *entry, *exit);
+        if let Some(plateaus) = plateau_ceilings(&knots, &ceilings, tau) {
+            knots =
+                phase_plane::optimal((ua, ub), &rates, (&scales, &plateaus), plane, *entry, *exit);
+        }
         let got_entry = knots.first().map_or(0.0, |k| k.x.max(0.0).sqrt());
         let got_exit = knots.last().map_or(0.0, |k| k.x.max(0.0).sqrt());
         let short = |got: f64, want: f64| got < want * (1.0 - 1e-9);
@@ -565,6 +591,96 @@ fn build(
     }
     // Not reached: the last attempt returns.
     Averaged::new(&[], tau)
+}
+
+/// Bisection steps for the level of a plateau.
+const PLATEAU_STEPS: usize = 40;
+
+/// The ceilings on `x = u-dot^2` that give every peak of the speed of `knots` (where the path
+/// swings from speeding up to slowing down) a phase of constant speed at least `tau` long,
+/// combined with `ceilings` (per knot); `None` when there is no peak. The window then sees
+/// the path acceleration step to 0 and from 0, never from full acceleration straight to full
+/// deceleration, so the window `a / j` holds the jerk there; lowering a peak that much costs
+/// little (the speed is flat at a peak, to first order).
+fn plateau_ceilings(knots: &[Knot], ceilings: &[f64], tau: f64) -> Option<Vec<f64>> {
+    let last = knots.len().checked_sub(1)?;
+    if last < 2 || tau <= 10.0 * MIN_WINDOW {
+        return None;
+    }
+    let mut out = ceilings.to_vec();
+    let mut any = false;
+    // Every knot from `from` to `to` (in `u`) at most `level`.
+    let mut cap = |from: f64, to: f64, level: f64| {
+        let start = knots.partition_point(|k| k.u < from);
+        for (k, knot) in knots.iter().enumerate().skip(start) {
+            if knot.u > to {
+                break;
+            }
+            if out[k] > level {
+                out[k] = level;
+                any = true;
+            }
+        }
+    };
+    // Where `x` falls below `level` from knot `m` on, forward or backward: the `u` of the
+    // crossing (linear between knots), or the end.
+    let crossing = |m: usize, level: f64, forward: bool| -> f64 {
+        let mut k = m;
+        loop {
+            let next = if forward {
+                if k == last {
+                    return knots[last].u;
+                }
+                k + 1
+            } else {
+                if k == 0 {
+                    return knots[0].u;
+                }
+                k - 1
+            };
+            let (a, b) = (&knots[k], &knots[next]);
+            if b.x < level {
+                let f = ((a.x - level) / (a.x - b.x).max(1e-300)).clamp(0.0, 1.0);
+                return a.u + (b.u - a.u) * f;
+            }
+            k = next;
+        }
+    };
+    for m in 1..last {
+        let (before, here, after) = (knots[m - 1].x, knots[m].x, knots[m + 1].x);
+        if here <= before && here < after && here > 0.0 {
+            // A dip (slowing down, then speeding up): constant at its speed `tau` long
+            // around it.
+            let half = 0.5 * tau * here.sqrt();
+            cap(knots[m].u - half, knots[m].u + half, here);
+            continue;
+        }
+        if !(here >= before && here > after && here > 0.0) {
+            continue;
+        }
+        // The constant-speed phase at speed `c`: from where the speed first falls below it on
+        // each side; its time shortens as `c` rises.
+        let length = |c: f64| (crossing(m, c * c, true) - crossing(m, c * c, false)) / c;
+        let peak = here.sqrt();
+        if length(peak * (1.0 - 1e-12)) >= tau {
+            continue;
+        }
+        let (mut lo, mut hi) = (0.0, peak);
+        for _ in 0..PLATEAU_STEPS {
+            let mid = 0.5 * (lo + hi);
+            if length(mid) >= tau {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        if lo <= 0.0 {
+            continue;
+        }
+        let level = lo * lo;
+        cap(crossing(m, level, false), crossing(m, level, true), level);
+    }
+    any.then_some(out)
 }
 
 #[cfg(test)]
