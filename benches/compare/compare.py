@@ -161,7 +161,9 @@ def toppra_duration(q, p):
 
 
 def lines(rng, cases, jerk):
-    ratios, spans, failed = [], [], 0
+    """Ratios to toppra's duration, and to toppra's duration plus the ramp a/j a jerk limit
+    adds to a speed change (what a jerk-limited optimum is near)."""
+    ratios, ramped, spans, failed = [], [], [], 0
     with tempfile.TemporaryDirectory() as tmp:
         samples = str(pathlib.Path(tmp) / "line.csv")
         for _ in range(50 * cases):
@@ -184,6 +186,7 @@ def lines(rng, cases, jerk):
             reference = toppra_duration(q, p)
             if reference:
                 ratios.append(ours / reference)
+                ramped.append(ours / (reference + A / jerk))
                 spans.append((math.dist(a, b), ours))
             else:
                 failed += 1
@@ -192,7 +195,7 @@ def lines(rng, cases, jerk):
         f"  lines of {min(lengths):.0f} to {max(lengths):.0f} mm taking {min(durations):.2f} to "
         f"{max(durations):.2f} s; toppra could not time {failed} more (left out)"
     )
-    return ratios
+    return ratios, ramped
 
 
 def ruckig_piece(start, end, v0, v1):
@@ -316,8 +319,10 @@ def main():
     if args.only in (None, "lines"):
         free = 1e9
         print()
-        summary("moveL, jerk not binding, vs toppra (same problem)", lines(rng, args.cases, free))
-        summary(f"moveL, jerk {J:g} deg/s^3, vs toppra (no jerk limit)", lines(rng, args.cases, J))
+        summary("moveL, jerk not binding, vs toppra (same problem)", lines(rng, args.cases, free)[0])
+        jerked, ramped = lines(rng, args.cases, J)
+        summary(f"moveL, jerk {J:g} deg/s^3, vs toppra (no jerk limit)", jerked)
+        summary(f"moveL, jerk {J:g} deg/s^3, vs toppra + a/j ({A / J:g} s)", ramped)
     if args.only in (None, "fly"):
         print()
         # Its own generator, so that the chains do not depend on which comparisons ran before.
