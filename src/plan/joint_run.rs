@@ -96,6 +96,22 @@ impl Planner<'_> {
             self.report_overshoot(motions, run, &durations, found);
             return false;
         }
+        self.push_run(motions, run, &durations, |offset| Motion::Spline {
+            spline: Arc::clone(&spline),
+            offset,
+        });
+        true
+    }
+
+    /// One `moveJ` segment per motion of the run, each as long as its pieces (one per `via`
+    /// point and one to its target), `motion(offset)` its motion from `offset` into the run.
+    fn push_run(
+        &mut self,
+        motions: &[ChainMotion<'_>],
+        run: &[usize],
+        durations: &[f64],
+        motion_at: impl Fn(f64) -> Motion,
+    ) {
         let mut offset = 0.0;
         let mut piece = 0;
         for &m in run {
@@ -106,17 +122,13 @@ impl Planner<'_> {
                 motion.index,
                 SegmentKind::MoveJ,
                 duration,
-                Motion::Spline {
-                    spline: Arc::clone(&spline),
-                    offset,
-                },
+                motion_at(offset),
             );
             offset += duration;
             piece += pieces;
             self.q = motion.resolved.end;
             self.after(motion);
         }
-        true
     }
 
     /// A run without `in D` flying through its points (`fly/`).
@@ -140,26 +152,10 @@ impl Planner<'_> {
             return false;
         }
         let timed = Arc::new(timed);
-        let mut offset = 0.0;
-        let mut piece = 0;
-        for &m in run {
-            let motion = &motions[m];
-            let pieces = motion.resolved.via.len() + 1;
-            let duration: f64 = durations[piece..piece + pieces].iter().sum();
-            self.push(
-                motion.index,
-                SegmentKind::MoveJ,
-                duration,
-                Motion::Pieces {
-                    run: Arc::clone(&timed),
-                    offset,
-                },
-            );
-            offset += duration;
-            piece += pieces;
-            self.q = motion.resolved.end;
-            self.after(motion);
-        }
+        self.push_run(motions, run, &durations, |offset| Motion::Pieces {
+            run: Arc::clone(&timed),
+            offset,
+        });
         true
     }
 
