@@ -3,6 +3,9 @@
 /// A number with at most 3 decimals, no trailing zeros; very large or small magnitudes in
 /// exponent form with at most 4 significant digits (`1e300`, `4e10`, `1.235e-5`).
 pub fn short(v: f64) -> String {
+    if !v.is_finite() {
+        return v.to_string();
+    }
     if v != 0.0 && !(1e-3..1e9).contains(&v.abs()) {
         let text = format!("{v:.3e}");
         let (mantissa, exponent) = text.split_once('e').unwrap_or((&text, "0"));
@@ -33,5 +36,6 @@ mod tests {
         assert_eq!(short(4.000_000_000_003_998_6e10), "4e10");
         assert_eq!(short(1.234_567_89e-5), "1.235e-5");
         assert_eq!(short(-8.64e10), "-8.64e10");
+        assert_eq!(short(f64::INFINITY), "inf");
     }
 }

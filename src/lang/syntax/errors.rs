@@ -629,7 +629,11 @@ fn other_language_form(file: FileId, line_start: usize, line: &str) -> Option<Di
     let words: Vec<&str> = code.split_whitespace().collect();
     if words.first() == Some(&"let") {
         let at = code.find(":=")?;
-        let name = words.get(1).map_or("a", |w| w.trim_end_matches(":="));
+        let name = words
+            .get(1)
+            .and_then(|w| w.split(":=").next())
+            .filter(|w| !w.is_empty())
+            .unwrap_or("a");
         let start = line_start + at;
         return Some(
             Diagnostic::error(
@@ -644,6 +648,9 @@ fn other_language_form(file: FileId, line_start: usize, line: &str) -> Option<Di
     if words.first() == Some(&"for") && words.get(2) == Some(&"in") {
         let at = code.find("range(")?;
         let close = at + code[at..].find(')')?;
+        if code[at + 6..close].contains('(') {
+            return None;
+        }
         let inside: Vec<&str> = code[at + 6..close].split(',').map(str::trim).collect();
         let (from, to) = match inside.as_slice() {
             [n] => ("0", *n),

@@ -229,7 +229,12 @@ pub(super) fn choose(problem: &RunProblem<'_>) -> Option<Chosen> {
                 let (a, b) = (points[k][i], points[k + 1][i]);
                 let out = PASS_OVERSHOOT * moves(k, i);
                 let (lowest, highest) = problem.ranges[i];
-                ((a.min(b) - out).max(lowest), (a.max(b) + out).min(highest))
+                // Always holding both points: a target the check accepted may lie a rounding
+                // past the range (the check accepts 1e-9 rad), as IK at a limit gives.
+                (
+                    (a.min(b) - out).max(lowest).min(a.min(b)),
+                    (a.max(b) + out).min(highest).max(a.max(b)),
+                )
             })
         })
         .collect();
