@@ -17,7 +17,7 @@
 use crate::diagnostic::short;
 use crate::diagnostic::{Code, Diagnostic, Diagnostics};
 use crate::geometry::rad_to_deg;
-use crate::lang::mission::Mission;
+use crate::lang::mission::{InstructionKind, Mission};
 use crate::plan::line::LineProfile;
 use crate::plan::spline::JointState;
 use crate::plan::trajectory::{Motion, Trajectory};
@@ -40,8 +40,9 @@ pub const SAMPLE_PERIOD: f64 = 1e-3;
 /// the probes that look for it again, mm, unless that is closer than one [`SAMPLE_PERIOD`].
 pub const NEAR_TRAVEL: f64 = 0.05;
 
-/// The share of a joint's acceleration limit by which its acceleration may exceed the largest
-/// sampled one between samples: far more than the jerk adds within half a sample period.
+/// The least share of a joint's acceleration limit by which its acceleration may exceed the
+/// largest sampled one between samples: far more than the default jerk adds within half a
+/// sample period (a higher jerk setting widens it).
 const ACCELERATION_SLACK: f64 = 0.05;
 
 /// The most samples and probes the dense checks take for one mission: about 10 s of work on
@@ -125,6 +126,16 @@ pub fn verify(
     // The last sample of a motion, across segment joins (events between motions are skipped).
     let mut previous: Option<Previous> = None;
     let allowance = Allowance::new(robot);
+    // The largest joint jerk any motion may use, rad/s^3: the setting can be raised far above
+    // its default, and with it what the acceleration does between samples.
+    let jerk = mission
+        .instructions
+        .iter()
+        .filter_map(|i| match &i.kind {
+            InstructionKind::Move(mv) => Some(mv.limits.joint_jerk),
+            _ => None,
+        })
+        .fold(0.0, f64::max);
     let mut work = 0;
     for (k, seg) in trajectory.segments.iter().enumerate() {
         if work > MAX_WORK {
@@ -187,10 +198,11 @@ pub fn verify(
             for (j, peak) in speeds[k].iter_mut().enumerate() {
                 *peak += allowance.velocity_slack(j);
             }
-            // And its acceleration: by what the jerk adds within half a sample period, far
-            // less than this share of the limit.
+            // And its acceleration: by what the jerk adds within half a sample period (twice
+            // that, for the jerk a line's joints may have over the setting), at least this
+            // share of the limit.
             for (peak, l) in accelerations[k].iter_mut().zip(robot.limits()) {
-                *peak += ACCELERATION_SLACK * l.max_acceleration;
+                *peak += (ACCELERATION_SLACK * l.max_acceleration).max(jerk * SAMPLE_PERIOD);
             }
         }
         work += samples.taken;
