@@ -126,16 +126,7 @@ pub fn verify(
     // The last sample of a motion, across segment joins (events between motions are skipped).
     let mut previous: Option<Previous> = None;
     let allowance = Allowance::new(robot);
-    // The largest joint jerk any motion may use, rad/s^3: the setting can be raised far above
-    // its default, and with it what the acceleration does between samples.
-    let jerk = mission
-        .instructions
-        .iter()
-        .filter_map(|i| match &i.kind {
-            InstructionKind::Move(mv) => Some(mv.limits.joint_jerk),
-            _ => None,
-        })
-        .fold(0.0, f64::max);
+    let jerk = largest_joint_jerk(mission);
     let mut work = 0;
     for (k, seg) in trajectory.segments.iter().enumerate() {
         if work > MAX_WORK {
@@ -344,6 +335,19 @@ impl Previous {
         let dt = now - before;
         (if dt.abs() <= rounding { 0.0 } else { dt }, &self.state)
     }
+}
+
+/// The largest joint jerk any motion of the mission may use, rad/s^3: the setting can be
+/// raised far above its default, and with it what the acceleration does between samples.
+fn largest_joint_jerk(mission: &Mission) -> f64 {
+    mission
+        .instructions
+        .iter()
+        .filter_map(|i| match &i.kind {
+            InstructionKind::Move(mv) => Some(mv.limits.joint_jerk),
+            _ => None,
+        })
+        .fold(0.0, f64::max)
 }
 
 /// A jump in velocity or acceleration between a sample and the one `dt` before: where two
