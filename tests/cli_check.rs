@@ -250,6 +250,10 @@ fn from_is_the_start_even_without_a_motion() {
     let v = json(&out);
     assert_eq!(v["diagnostics"][0]["code"], "arm::collision", "{v}");
     assert_eq!(v["diagnostics"][0]["line"], 2, "{v}");
+    // The help blames the start state, not a target or a path the script does not have.
+    let help = v["diagnostics"][0]["help"].as_str().unwrap_or_default();
+    assert!(help.starts_with("the mission starts with the "), "{v}");
+    assert!(help.contains("`--from`"), "{v}");
     // Also when nothing takes time: the start state itself is probed.
     std::fs::write(&script, "table z 0mm\nlog \"here\"\n").expect("the script");
     let out = arm(&[

@@ -393,16 +393,23 @@ fn report_hits(first_hit: Vec<Option<(f64, Hit)>>, mission: &Mission, report: &m
         } else {
             String::new()
         };
-        let help = match contact.against {
-            Against::Table => "raise the target or the path over the table".to_string(),
-            Against::Obstacle | Against::Block => {
-                format!("pass round the {b} with `via` points or higher, or move the target")
-            }
-            Against::Arm => "reach the target in another configuration (`conf`), or pass \
-                             through joint positions clear of each other with `via`"
-                .to_string(),
+        let help = if time <= 0.0 {
+            // Found before anything moved: the state the mission starts from is at fault, not
+            // a target or a path.
+            let tool = if a == "tool" || b == "tool" {
+                ", or change the `tool`"
+            } else {
+                ""
+            };
+            format!(
+                "the mission starts with the {a} in the {b}: start it from joints clear of it \
+                 (`--from`, or jog the arm clear before the run){tool}"
+            )
+        } else {
+            hit_help(contact.against, b)
         };
         let label = match mission.instructions[i].kind {
+            _ if time <= 0.0 => "where the mission starts",
             InstructionKind::Move(_) => "during this motion",
             InstructionKind::Wait(_) => "while the arm waits here",
             _ => "here",
@@ -415,6 +422,19 @@ fn report_hits(first_hit: Vec<Option<(f64, Hit)>>, mission: &Mission, report: &m
             label.to_string(),
             help,
         ));
+    }
+}
+
+/// How to clear a hit found after the mission has started, by what was hit (`b`).
+fn hit_help(against: Against, b: &str) -> String {
+    match against {
+        Against::Table => "raise the target or the path over the table".to_string(),
+        Against::Obstacle | Against::Block => {
+            format!("pass round the {b} with `via` points or higher, or move the target")
+        }
+        Against::Arm => "reach the target in another configuration (`conf`), or pass \
+                             through joint positions clear of each other with `via`"
+            .to_string(),
     }
 }
 
