@@ -361,3 +361,31 @@ fn several_files_have_a_line_each_then_the_total() {
     );
     assert!(lines[2].starts_with("2 files: ok, 35 motions"), "{text}");
 }
+
+#[test]
+fn the_nearest_pose_a_help_names_is_clear_of_the_table_and_of_the_arm() {
+    // Found in the student trial: the tool point of the pose named was above the table, but the
+    // cup, reaching sideways, was in it (and, once raised, in the base).
+    let dir = std::env::temp_dir().join(format!("armscript-nearest-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("a temporary folder");
+    let script = dir.join("nearest.arm");
+    let path = script.to_str().expect("utf-8");
+    for target in [
+        "p(10, 0, 5, 0, 90, 0)",
+        "p(600, 0, -20, 180, 0, 0)",
+        "p(500, 300, 10, 90, 0, 0)",
+        "p(0, -20, 3, 90, 90, 0)",
+    ] {
+        std::fs::write(&script, format!("table z 0mm\nhome\nmoveJ {target}\n")).expect("write");
+        let out = arm(&["check", path, "--format", "json"]);
+        assert_eq!(code(&out), 1, "{target}");
+        let v = json(&out);
+        let help = v["diagnostics"][0]["help"].as_str().unwrap_or_default();
+        let start = help.find("is p(").map(|i| i + 3);
+        let named = start.and_then(|s| Some(&help[s..=s + help[s..].find(')')?]));
+        let named = named.unwrap_or_else(|| panic!("{target}: no pose named in {help}"));
+        std::fs::write(&script, format!("table z 0mm\nhome\nmoveJ {named}\n")).expect("write");
+        let out = arm(&["check", path, "--format", "json"]);
+        assert_eq!(code(&out), 0, "{target} -> {named}: {}", json(&out));
+    }
+}

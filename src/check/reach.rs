@@ -7,10 +7,11 @@ use std::collections::HashMap;
 
 use nalgebra::Vector3;
 
+use crate::collision::{Against, Collider};
 use crate::diagnostic::short;
 use crate::diagnostic::{Code, Diagnostic, MAX_PER_PLACE};
 use crate::geometry::{Pose, rad_to_deg};
-use crate::lang::mission::Waypoint;
+use crate::lang::mission::{Scene, Waypoint};
 use crate::lang::value::Value;
 use crate::robot::{IkSolutions, Joints, Nearest, Robot, Wanted, mm_text};
 use crate::source::Span;
@@ -35,10 +36,19 @@ enum Searched {
     Found(Nearest),
 }
 
+/// A pose suggested with the arm in the table or in itself is searched again with the tool
+/// point this much higher than the depth of that contact, mm, at most [`FLOOR_RAISES`] times.
+const FLOOR_CLEARANCE_MM: f64 = 1.0;
+/// See [`FLOOR_CLEARANCE_MM`].
+const FLOOR_RAISES: usize = 3;
+
 /// The searches one check may still spend, and where it spent them.
 pub(super) struct Advisor {
     /// The table's height, if the scene has one: poses suggested stay above it.
     floor: Option<f64>,
+    /// The table alone (if the scene has one) and the arm, to keep every part of the arm of a
+    /// suggested pose out of the table and out of itself, not only the tool point.
+    collider: Collider,
     /// Searches left.
     left: usize,
     /// Searches made per target span (a target in a loop is reported at most
@@ -47,10 +57,16 @@ pub(super) struct Advisor {
 }
 
 impl Advisor {
-    /// An advisor for a scene whose table is at `floor`, if it has one.
-    pub(super) fn new(floor: Option<f64>) -> Advisor {
+    /// An advisor for `robot` (its collision model) in `scene`.
+    pub(super) fn new(robot: &Robot, scene: &Scene) -> Advisor {
+        let floor = scene.table.map(|(z, _)| z);
+        let table_only = Scene {
+            table: scene.table,
+            ..Scene::default()
+        };
         Advisor {
             floor,
+            collider: Collider::new(robot, &table_only),
             left: MAX_SEARCHES,
             per_place: HashMap::new(),
         }
@@ -76,15 +92,47 @@ impl Advisor {
         }
         *place += 1;
         self.left -= 1;
-        let wanted = Wanted {
+        let mut wanted = Wanted {
             from: *from,
             floor: self.floor,
             facing,
         };
-        match robot.nearest_reachable(pose, &wanted) {
-            Some(n) => Searched::Found(n),
-            None => Searched::Nowhere,
+        let Some(nearest) = robot.nearest_reachable(pose, &wanted) else {
+            return Searched::Nowhere;
+        };
+        let mut found = nearest;
+        for _ in 0..FLOOR_RAISES {
+            // The tool point is above the table, but some part of the arm is in it or in
+            // itself: look again with the tool point that much higher.
+            let Some(depth) = self.touching(robot, &found) else {
+                return Searched::Found(found);
+            };
+            wanted.floor = Some(found.pose.translation.z + depth + FLOOR_CLEARANCE_MM);
+            match robot.nearest_reachable(pose, &wanted) {
+                Some(n) => found = n,
+                None => break,
+            }
         }
+        if self.touching(robot, &found).is_none() {
+            return Searched::Found(found);
+        }
+        // No clear pose found by raising: the nearest the arm reaches within its limits, as
+        // the help says.
+        Searched::Found(nearest)
+    }
+
+    /// How deep the arm at `n` (with `robot`'s tool, carrying nothing) goes into the table or
+    /// into itself, if it does.
+    fn touching(&self, robot: &Robot, n: &Nearest) -> Option<f64> {
+        let probe = self
+            .collider
+            .probe(&n.solution.joints, robot.tool(), &[], None);
+        probe
+            .hits
+            .iter()
+            .filter(|h| matches!(h.against, Against::Table | Against::Arm))
+            .map(|h| h.depth)
+            .reduce(f64::max)
     }
 
     /// The clause of a help that names the nearest pose the arm reaches within its limits and

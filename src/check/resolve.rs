@@ -29,7 +29,7 @@ pub(super) fn resolve(
     let mut world = start.world.clone();
     let mut tooled = robot.clone().with_tool(start.tool);
     let mut steps = Vec::with_capacity(mission.instructions.len());
-    let mut advisor = Advisor::new(mission.scene.table.map(|(z, _)| z));
+    let mut advisor = Advisor::new(robot, &mission.scene);
     for instruction in &mission.instructions {
         let step = match &instruction.kind {
             InstructionKind::Move(mv) => {
