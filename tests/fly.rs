@@ -9,24 +9,29 @@ use std::path::Path;
 use armscript::diagnostic::Code;
 use armscript::lang::mission::DEFAULT_JOINT_JERK_DEG;
 use armscript::lang::{MemoryLoader, load_source};
-use armscript::pipeline::run_loaded;
+use armscript::pipeline::{Outcome, run_loaded};
 use armscript::plan::PASS_OVERSHOOT;
 use armscript::plan::trajectory::{Motion, Segment, Trajectory};
 use armscript::robot::{DOF, Joints, LIMIT_TOLERANCE, Robot};
 use armscript::state::ArmState;
 use rand::RngExt;
 
-/// The trajectory of `text`, planned from all joints at 0; `None` when only a collision (the
-/// collision check's business, not the timing's) stops it.
-fn trajectory(text: &str) -> Option<Trajectory> {
+/// The outcome of `text`, planned from all joints at 0 (the script itself sound).
+fn outcome(text: &str) -> Outcome {
     let robot = Robot::zju1();
     let loaded = load_source(Path::new("fly.arm"), text, &MemoryLoader::new(), &robot);
     assert!(!loaded.diagnostics.has_errors(), "{text}");
-    let outcome = run_loaded(
+    run_loaded(
         &loaded,
         &robot,
         &ArmState::new(&loaded.mission.scene, Joints::zeros()),
-    );
+    )
+}
+
+/// The trajectory of `text`, planned from all joints at 0; `None` when only a collision (the
+/// collision check's business, not the timing's) stops it.
+fn trajectory(text: &str) -> Option<Trajectory> {
+    let outcome = outcome(text);
     for d in outcome.diagnostics.iter().filter(|d| d.is_error()) {
         assert_eq!(d.code, Code::Collision, "{text}\n{}: {}", d.code, d.message);
     }
@@ -321,17 +326,284 @@ fn trajectory_of_stops(text: &str) -> f64 {
 
 #[test]
 fn a_via_path_the_spline_swung_past_a_limit_stays_within_the_range() {
-    // tests/bad/limit_via_path_overshoots.arm without its `in D`: the spline took joint 6 to
-    // -185 deg; the fly timing keeps every joint within its range by construction.
+    // Once tests/bad/limit_via_path_overshoots.arm: with its `in 10s` the spline took joint 6
+    // to -185 deg. The fly timing keeps every joint within its range by construction, with
+    // `in D` (its run slowed down to D) and without.
     let robot = Robot::zju1();
     let text = "home\nmoveJ p(-188.550, 406.654, 128.687, -77.765, -28.670, -80.130)\n\
                 moveJ p(128.946, 278.633, 168.682, 157.621, 85.789, 104.065)\n\
                 moveJ p(-27.061, -127.743, -20.129, -117.049, 64.092, -164.926) \
-                via p(22.817, 56.462, 533.448, -77.776, 25.521, 41.045)\n";
-    let trajectory = trajectory(text).expect("no collision");
-    let (ratio, excess) = worst_over_limits(&trajectory, &robot, |_| true);
-    assert!(
-        ratio <= 1.0 + 1e-9 && excess <= LIMIT_TOLERANCE,
-        "{ratio} {excess}"
-    );
+                via p(22.817, 56.462, 533.448, -77.776, 25.521, 41.045)";
+    for duration in ["", " in 10s"] {
+        let text = format!("{text}{duration}\n");
+        let trajectory = trajectory(&text).expect("no collision");
+        let (ratio, excess) = worst_over_limits(&trajectory, &robot, |_| true);
+        assert!(
+            ratio <= 1.0 + 1e-9 && excess <= LIMIT_TOLERANCE,
+            "{text}: {ratio} {excess}"
+        );
+        if !duration.is_empty() {
+            let last = moves(&trajectory).last().map(|s| s.duration);
+            assert!(last.is_some_and(|d| (d - 10.0).abs() < 1e-9), "{last:?}");
+        }
+    }
+}
+
+/// One motion of a random run: its via points, its target, and its `in D` if any.
+struct Timed {
+    via: Vec<[f64; DOF]>,
+    target: [f64; DOF],
+    duration: Option<f64>,
+}
+
+/// A run from rest at `start` through `motions`, each flying into the next.
+fn timed_text(start: &[f64; DOF], motions: &[Timed]) -> String {
+    let mut text = format!("moveJ {}\n", joints_text(start));
+    for (k, m) in motions.iter().enumerate() {
+        text.push_str(&format!("moveJ {}", joints_text(&m.target)));
+        if !m.via.is_empty() {
+            let via: Vec<String> = m.via.iter().map(joints_text).collect();
+            text.push_str(&format!(" via {}", via.join(", ")));
+        }
+        if let Some(d) = m.duration {
+            text.push_str(&format!(" in {d}s"));
+        }
+        text.push_str(if k + 1 < motions.len() {
+            " fly\n"
+        } else {
+            "\n"
+        });
+    }
+    text
+}
+
+/// The duration the `arm::duration` error of `text` suggests (`in Xs` in its help), if any.
+fn suggested(text: &str) -> Option<f64> {
+    let outcome = outcome(text);
+    let d = outcome
+        .diagnostics
+        .iter()
+        .find(|d| d.code == Code::Duration)?;
+    let help = d.help.clone().unwrap_or_default();
+    help.split('`')
+        .nth(1)
+        .and_then(|s| s.strip_prefix("in ")?.strip_suffix('s')?.parse().ok())
+}
+
+/// The shortest `in D` (to the millisecond, as the error suggests it) that motion `m` of the
+/// run can take, every other motion without `in`.
+fn shortest_in(start: &[f64; DOF], motions: &[Timed], m: usize) -> f64 {
+    let probe: Vec<Timed> = motions
+        .iter()
+        .enumerate()
+        .map(|(k, t)| Timed {
+            via: t.via.clone(),
+            target: t.target,
+            duration: (k == m).then_some(0.001),
+        })
+        .collect();
+    let text = timed_text(start, &probe);
+    suggested(&text).unwrap_or_else(|| panic!("{text}: no suggestion"))
+}
+
+/// How far each joint goes past the box between two consecutive points of `run` (from its
+/// start), over the overshoot allowed there, sampled every millisecond.
+fn worst_run_overshoot(run: &armscript::plan::fly::PieceRun, points: &[Joints]) -> f64 {
+    let mut worst = 0.0_f64;
+    let mut start = 0.0;
+    for (k, d) in run.piece_durations().enumerate() {
+        let (a, b) = (points[k], points[k + 1]);
+        let n = (d / 1e-3).ceil() as usize;
+        for j in 0..DOF {
+            let largest = (k.saturating_sub(1)..(k + 2).min(points.len() - 1))
+                .map(|m| (points[m + 1][j] - points[m][j]).abs())
+                .fold(0.0, f64::max);
+            let allowed = PASS_OVERSHOOT * largest + 1e-9;
+            for s in 0..=n {
+                let q = run.sample(start + (s as f64 * 1e-3).min(d)).q[j];
+                let out = (a[j].min(b[j]) - q).max(q - a[j].max(b[j])).max(0.0);
+                worst = worst.max(out / allowed);
+            }
+        }
+        start += d;
+    }
+    worst
+}
+
+#[test]
+fn random_runs_with_in_d_take_exactly_d_and_keep_every_limit() {
+    let robot = Robot::zju1();
+    let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(13);
+    let (mut checked, mut at_shortest, mut flown) = (0, 0, 0);
+    for _ in 0..16 {
+        let n = rng.random_range(2..=4);
+        let points = random_points(&robot, &mut rng, 2 * n);
+        let start = points[0];
+        let mut motions: Vec<Timed> = (0..n)
+            .map(|k| Timed {
+                via: if rng.random_bool(0.4) {
+                    vec![points[2 * k + 1]]
+                } else {
+                    Vec::new()
+                },
+                target: points[2 * k + 2],
+                duration: None,
+            })
+            .collect();
+        // Some motions with `in D`: the shortest the error suggests, or longer.
+        let fixed: Vec<usize> = (0..n).filter(|_| rng.random_bool(0.5)).collect();
+        let fixed = if fixed.is_empty() { vec![0] } else { fixed };
+        for &m in &fixed {
+            let shortest = shortest_in(&start, &motions, m);
+            let d = if rng.random_bool(0.3) {
+                at_shortest += 1;
+                shortest
+            } else {
+                (shortest * rng.random_range(1.0..2.5) * 1000.0).round() / 1000.0
+            };
+            motions[m].duration = Some(d);
+        }
+        let text = timed_text(&start, &motions);
+        let Some(trajectory) = trajectory(&text) else {
+            continue;
+        };
+        let segments = &moves(&trajectory)[1..];
+        // Exactly D where asked for.
+        assert_eq!(segments.len(), n, "{text}");
+        for (seg, motion) in segments.iter().zip(&motions) {
+            if let Some(d) = motion.duration {
+                assert!(
+                    (seg.duration - d).abs() <= 1e-9 * d,
+                    "{text}: {} s, not {d} s",
+                    seg.duration
+                );
+            }
+        }
+        let (ratio, excess) = worst_over_limits(&trajectory, &robot, |_| true);
+        assert!(ratio <= 1.0 + 1e-9, "{text}: at {ratio} of a limit");
+        assert!(
+            excess <= LIMIT_TOLERANCE,
+            "{text}: {excess} rad past a limit"
+        );
+        let (jumps, step) = worst_discontinuity(&trajectory, &robot);
+        assert!(
+            jumps[0] < 1e-9 && jumps[1] < 1e-9 && jumps[2] < 1e-7,
+            "{text}: jumps {jumps:?}"
+        );
+        assert!(step <= 1.0 + 1e-6, "{text}: a step {step} x the limits");
+        // Exactly through every point, via points included, and within the overshoot bound.
+        let Motion::Pieces { run, .. } = &segments[0].motion else {
+            panic!("{text}: the run is timed in pieces");
+        };
+        let mut targets = vec![radians(&start)];
+        for m in &motions {
+            targets.extend(m.via.iter().map(radians));
+            targets.push(radians(&m.target));
+        }
+        let mut t = 0.0;
+        for (k, d) in run.piece_durations().enumerate() {
+            t += d;
+            let miss = (run.sample(t).q - targets[k + 1]).amax();
+            assert!(miss < 1e-9, "{text}: point {} missed by {miss}", k + 1);
+            if run.sample(t).qd.amax() > 1e-6 {
+                flown += 1;
+            }
+        }
+        let overshoot = worst_run_overshoot(run, &targets);
+        assert!(
+            overshoot <= 1.0,
+            "{text}: {overshoot} x the overshoot allowed"
+        );
+        checked += 1;
+    }
+    // The properties mean something only if most runs plan, some at the shortest D, and some
+    // pass a point on the move.
+    assert!(checked >= 12, "{checked}");
+    assert!(at_shortest > 0 && flown > 0, "{at_shortest} {flown}");
+}
+
+#[test]
+fn a_too_short_in_d_suggests_the_shortest_that_works() {
+    let robot = Robot::zju1();
+    let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(14);
+    let mut checked = 0;
+    for _ in 0..10 {
+        let points = random_points(&robot, &mut rng, 4);
+        let mut motions = vec![
+            Timed {
+                via: Vec::new(),
+                target: points[1],
+                duration: None,
+            },
+            Timed {
+                via: vec![points[2]],
+                target: points[3],
+                duration: None,
+            },
+            Timed {
+                via: Vec::new(),
+                target: points[4],
+                duration: None,
+            },
+        ];
+        let m = rng.random_range(0..3);
+        let shortest = shortest_in(&points[0], &motions, m);
+        motions[m].duration = Some(shortest);
+        let text = timed_text(&points[0], &motions);
+        let outcome = outcome(&text);
+        let timing: Vec<_> = outcome
+            .diagnostics
+            .iter()
+            .filter(|d| d.is_error() && d.code != Code::Collision)
+            .collect();
+        assert!(timing.is_empty(), "{text}: {timing:?}");
+        motions[m].duration = Some(shortest - 0.001);
+        let less = timed_text(&points[0], &motions);
+        assert!(
+            suggested(&less).is_some(),
+            "{less}: a millisecond less fits"
+        );
+        checked += 1;
+    }
+    assert_eq!(checked, 10);
+}
+
+#[test]
+fn a_joint_move_with_in_d_between_lines_takes_exactly_d() {
+    let robot = Robot::zju1();
+    let base = "let A = p(250, -100, 200, 180, 0, 0)\nmoveJ A\n\
+                moveL offset(A, 0, 120, 0) speed 200mm/s fly\n\
+                moveJ j(40, 20, 40, 10, 60, 10)VIA IN fly\n\
+                moveJ j(-20, 30, 50, -10, 50, -30) fly\n\
+                moveL offset(fk(j(-20, 30, 50, -10, 50, -30)), 0, 0, -60) speed 150mm/s\n";
+    for via in ["", " via j(20, 10, 50, 0, 40, 0)"] {
+        let probe = base.replace("VIA", via).replace("IN", " in 0.01s");
+        let shortest = suggested(&probe).unwrap_or_else(|| panic!("{probe}"));
+        for d in [shortest, shortest + 0.5, 2.0 * shortest] {
+            let text = base.replace("VIA", via).replace("IN", &format!(" in {d}s"));
+            let trajectory = trajectory(&text).expect("no collision");
+            let joint_moves: Vec<_> = moves(&trajectory)
+                .into_iter()
+                .filter(|s| matches!(s.motion, Motion::Pieces { .. }))
+                .collect();
+            assert_eq!(joint_moves.len(), 2, "{text}");
+            assert!(
+                (joint_moves[0].duration - d).abs() <= 1e-9 * d,
+                "{text}: {} s",
+                joint_moves[0].duration
+            );
+            let (ratio, excess) = worst_over_limits(&trajectory, &robot, |s| {
+                matches!(s.motion, Motion::Pieces { .. })
+            });
+            assert!(
+                ratio <= 1.0 + 1e-9 && excess <= LIMIT_TOLERANCE,
+                "{text}: {ratio} {excess}"
+            );
+            let (jumps, _) = worst_discontinuity(&trajectory, &robot);
+            assert!(
+                jumps[0] < 1e-9 && jumps[1] < 1e-8 && jumps[2] < 1e-6,
+                "{text}: {jumps:?}"
+            );
+        }
+    }
 }

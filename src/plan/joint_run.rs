@@ -2,28 +2,27 @@
 //! between the lines next to them or from rest to rest. A lone rest-to-rest move without
 //! `via` is one synchronized S-curve; any other run flies through every point, each piece
 //! timed jerk-limited per joint with passing velocities chosen for the shortest run
-//! (`fly/`). A run with an `in D` is one spline through every point instead, its piece
-//! durations first guesses scaled by the smallest factor that keeps every joint within its
-//! limits, the fixed ones to exactly `D`.
+//! (`fly/`). A motion with an `in D` is timed on its own, from rest to rest (or from a line's
+//! state): its fly run through its `via` points slowed down uniformly to exactly `D`, the
+//! motions between such motions flying as fast as the search finds.
 
+use std::ops::Range;
 use std::sync::Arc;
 
 use super::Planner;
 use super::chain::ChainMotion;
-use super::fly::{self, RunEnds};
+use super::fly::{self, PieceRun, RunEnds};
 use super::limits::{DURATION_TOLERANCE, joint_limits, tightest};
 use super::messages;
 use super::scurve::{ProfileLimits, SCurve};
-use super::search;
-use super::spline::{self, Boundary, Spline};
+use super::spline::Boundary;
 use super::trajectory::{Motion, SegmentKind};
-use crate::diagnostic::Diagnostic;
-use crate::lang::mission::Move;
+use crate::diagnostic::{Code, Diagnostic};
 use crate::robot::{DOF, Joints, LIMIT_TOLERANCE, Robot};
 use crate::source::Span;
 
 impl Planner<'_> {
-    /// A run of joint moves: one synchronized S-curve, or one spline through every point.
+    /// A run of joint moves: one synchronized S-curve, or pieces flying through every point.
     pub(super) fn joint_run(
         &mut self,
         motions: &[ChainMotion<'_>],
@@ -46,61 +45,53 @@ impl Planner<'_> {
                 owner.push(m);
             }
         }
-        let guesses: Vec<f64> = points
-            .windows(2)
-            .map(|w| spline::guess_duration(&w[0], &w[1], &limits))
-            .collect();
-        let fixed: Vec<Option<(f64, Span)>> =
-            owner.iter().map(|&m| motions[m].mv.duration).collect();
         let ends = RunEnds {
             start: before.unwrap_or_else(Boundary::rest),
             end: after.unwrap_or_else(Boundary::rest),
             start_is_line: before.is_some(),
             end_is_line: after.is_some(),
         };
-        if fixed.iter().all(Option::is_none) {
-            return self.fly_run(motions, run, &points, &ends, &limits);
+        let fixed = |k: usize| {
+            motions[owner[k]]
+                .mv
+                .duration
+                .map(|(d, span)| (owner[k], d, span))
+        };
+        let stretches = stretches(owner.len(), fixed);
+        let mut timed = Vec::with_capacity(stretches.len());
+        for (pieces, fixed) in stretches {
+            let (first, last) = (pieces.start, pieces.end);
+            let ends = RunEnds {
+                start: if first == 0 {
+                    ends.start
+                } else {
+                    Boundary::rest()
+                },
+                end: if last == owner.len() {
+                    ends.end
+                } else {
+                    Boundary::rest()
+                },
+                start_is_line: first == 0 && ends.start_is_line,
+                end_is_line: last == owner.len() && ends.end_is_line,
+            };
+            let here = &points[first..=last];
+            let motion = &motions[owner[first]];
+            let result = match fixed {
+                None => fly::plan_run(here, &ends, &limits, self.robot)
+                    .ok_or_else(|| messages::cannot_be_timed(motion.mv.target.span)),
+                Some((_, d, span)) => fixed_stretch(here, &ends, &limits, self.robot, d, span)
+                    .map_err(|e| e.unwrap_or_else(|| messages::cannot_be_timed(span))),
+            };
+            match result {
+                Ok(run) => timed.push(run),
+                Err(d) => {
+                    self.report(&self.mission.instructions[motion.index], d);
+                    return false;
+                }
+            }
         }
-        let (start, end) = (ends.start, ends.end);
-        let durations_for = |scale: f64, fixed_scale: f64| -> Vec<f64> {
-            guesses
-                .iter()
-                .enumerate()
-                .map(|(k, g)| match fixed[k] {
-                    Some((d, _)) => {
-                        let total: f64 = (0..guesses.len())
-                            .filter(|&j| owner[j] == owner[k])
-                            .map(|j| guesses[j])
-                            .sum();
-                        d * fixed_scale * g / total.max(1e-12)
-                    }
-                    None => g * scale,
-                })
-                .collect()
-        };
-        let fits = |scale: f64, fixed_scale: f64| {
-            Spline::through(&points, &durations_for(scale, fixed_scale), &start, &end)
-                .peak_ratio(&limits, 64)
-                <= spline::LIMIT_USE
-        };
-        let Some(scale) = search::smallest(|s| fits(s, 1.0)) else {
-            let first_fixed = owner.iter().position(|&m| motions[m].mv.duration.is_some());
-            let motion = &motions[first_fixed.map_or(run[0], |k| owner[k])];
-            let d = untimeable(motion.mv, &fits);
-            self.report(&self.mission.instructions[motion.index], d);
-            return false;
-        };
-        let durations = durations_for(scale, 1.0);
-        let spline = Arc::new(Spline::through(&points, &durations, &start, &end));
-        if let Some(found) = overshoot(&spline.position_range(256), self.robot) {
-            self.report_overshoot(motions, run, &durations, found);
-            return false;
-        }
-        self.push_run(motions, run, &durations, |offset| Motion::Spline {
-            spline: Arc::clone(&spline),
-            offset,
-        });
-        true
+        self.push_pieces(motions, run, PieceRun::joined(timed))
     }
 
     /// One `moveJ` segment per motion of the run, each as long as its pieces (one per `via`
@@ -131,21 +122,9 @@ impl Planner<'_> {
         }
     }
 
-    /// A run without `in D` flying through its points (`fly/`).
-    fn fly_run(
-        &mut self,
-        motions: &[ChainMotion<'_>],
-        run: &[usize],
-        points: &[Joints],
-        ends: &RunEnds,
-        limits: &[ProfileLimits; DOF],
-    ) -> bool {
-        let Some(timed) = fly::plan_run(points, ends, limits, self.robot) else {
-            let motion = &motions[run[0]];
-            let d = messages::cannot_be_timed(motion.mv.target.span);
-            self.report(&self.mission.instructions[motion.index], d);
-            return false;
-        };
+    /// The timed run's motions, one segment each, unless it swings a joint past its range
+    /// (which the fly timing's windows rule out: a last check).
+    fn push_pieces(&mut self, motions: &[ChainMotion<'_>], run: &[usize], timed: PieceRun) -> bool {
         let durations: Vec<f64> = timed.piece_durations().collect();
         if let Some(found) = overshoot(&timed.position_range(), self.robot) {
             self.report_overshoot(motions, run, &durations, found);
@@ -159,7 +138,7 @@ impl Planner<'_> {
         true
     }
 
-    /// Reports a spline through via points that swings `joint` to `value` past its limit at
+    /// Reports a run through via points that swings `joint` to `value` past its limit at
     /// time `t`, at the motion running then.
     fn report_overshoot(
         &mut self,
@@ -253,19 +232,116 @@ impl Planner<'_> {
     }
 }
 
-/// Why a joint run cannot be timed: a fixed duration too short (with the least that fits), or
-/// a boundary velocity beyond the limits. `fits(free scale, fixed scale)`.
-fn untimeable(mv: &Move, fits: &dyn Fn(f64, f64) -> bool) -> Diagnostic {
-    match mv.duration {
-        Some((asked, span)) => {
-            // The least stretch of the fixed durations for which some timing of the free
-            // motions fits.
-            let need = search::smallest(|f| search::smallest(|s| fits(s, f)).is_some())
-                .unwrap_or(f64::INFINITY);
-            messages::too_short(span, asked, asked * need)
+/// A motion's `in D`: which motion of the chain, `D`, the span of its `in`.
+type Fixed = (usize, f64, Span);
+
+/// The pieces of a run (`0..count`) cut into stretches timed on their own: each motion with
+/// an `in D` alone (`fixed(piece)` says which motion a piece belongs to, its `D` and the span
+/// of its `in`), the motions between them together. The arm is at rest where two stretches
+/// meet.
+fn stretches(
+    count: usize,
+    fixed: impl Fn(usize) -> Option<Fixed>,
+) -> Vec<(Range<usize>, Option<Fixed>)> {
+    let mut out: Vec<(Range<usize>, Option<Fixed>)> = Vec::new();
+    for k in 0..count {
+        let here = fixed(k);
+        match out.last_mut() {
+            Some((pieces, last)) if last.map(|f| f.0) == here.map(|f| f.0) => pieces.end = k + 1,
+            _ => out.push((k..k + 1, here)),
         }
-        None => messages::cannot_be_timed(mv.target.span),
     }
+    out
+}
+
+/// The stretch of a motion with `in d` (its span `span`) through `points`, timed to take
+/// exactly `d`.
+///
+/// From rest to rest it flies through its `via` points as fast as the search finds, and that
+/// run is slowed down uniformly to `d` (the same path, every rate lower: any longer duration
+/// is feasible, and the shortest is the run's own). Next to a line, the piece that takes over
+/// from it (or hands over to it) stops at its other point, at its shortest time, and the rest
+/// is timed from rest to rest as before; a motion whose only pieces are next to lines has its
+/// pieces given exact durations, which a joint with speeds at both ends cannot always take.
+///
+/// `Err(Some(_))` is the diagnostic (a `d` too short says the shortest feasible); `Err(None)`
+/// a stretch that cannot be timed at all (a line's velocity beyond a joint's limit).
+fn fixed_stretch(
+    points: &[Joints],
+    ends: &RunEnds,
+    limits: &[ProfileLimits; DOF],
+    robot: &Robot,
+    d: f64,
+    span: Span,
+) -> Result<PieceRun, Option<Diagnostic>> {
+    let n = points.len() - 1;
+    let head = usize::from(ends.start_is_line);
+    let tail = usize::from(ends.end_is_line);
+    if head + tail >= n {
+        // Only pieces next to lines: one, or two meeting at rest at the via point.
+        let run = fly::stop_and_go(points, ends, limits, robot).ok_or(None)?;
+        let shortest = run.shortest();
+        let least: f64 = shortest.iter().sum();
+        if d + DURATION_TOLERANCE < least {
+            return Err(Some(messages::too_short(span, d, least)));
+        }
+        let mut tries = vec![shortest.iter().map(|s| s * d / least).collect::<Vec<_>>()];
+        if let [first, second] = *shortest {
+            tries.push(vec![first, d - first]);
+            tries.push(vec![d - second, second]);
+        }
+        return tries
+            .iter()
+            .find_map(|durations| run.timed(durations))
+            .ok_or_else(|| Some(not_exactly(span, d)));
+    }
+    let rest = |start_line: bool, end_line: bool| RunEnds {
+        start: if start_line {
+            ends.start
+        } else {
+            Boundary::rest()
+        },
+        end: if end_line { ends.end } else { Boundary::rest() },
+        start_is_line: start_line,
+        end_is_line: end_line,
+    };
+    let at_shortest = |from: usize, ends: &RunEnds| {
+        let run = fly::stop_and_go(&points[from..=from + 1], ends, limits, robot)?;
+        run.timed(run.shortest())
+    };
+    let first = if head == 1 {
+        Some(at_shortest(0, &rest(true, false)).ok_or(None)?)
+    } else {
+        None
+    };
+    let last = if tail == 1 {
+        Some(at_shortest(n - 1, &rest(false, true)).ok_or(None)?)
+    } else {
+        None
+    };
+    let middle =
+        fly::plan_run(&points[head..=n - tail], &rest(false, false), limits, robot).ok_or(None)?;
+    let ends_take: f64 = first.iter().chain(&last).map(PieceRun::duration).sum();
+    let least = ends_take + middle.duration();
+    if d + DURATION_TOLERANCE < least {
+        return Err(Some(messages::too_short(span, d, least)));
+    }
+    let middle = middle.stretched_to(d - ends_take);
+    Ok(PieceRun::joined(
+        first.into_iter().chain([middle]).chain(last),
+    ))
+}
+
+/// A motion next to a line that cannot take exactly `d` (long enough, but its joints with
+/// speeds at both ends cannot all be stretched to it).
+fn not_exactly(span: Span, d: f64) -> Diagnostic {
+    Diagnostic::error(
+        Code::Duration,
+        span,
+        format!("this motion cannot take exactly {d} s flying from or into the line next to it"),
+    )
+    .label("not a duration its joints can all take")
+    .help("a joint that keeps moving through a point cannot be slowed to every duration: try another `in`, leave `in` out, or add a `via` point, whose stop takes up the time")
 }
 
 /// Where a run swings furthest past a joint's position limit, from each joint's lowest and

@@ -9,15 +9,16 @@
 //!   through every point ([`fly`]: each piece between two points timed jerk-limited per
 //!   joint, the passing velocities searched for the shortest run, never slower than stopping
 //!   at each point), starting and ending with the velocity and acceleration of the line next
-//!   to them (the line's speed mapped through the inverse Jacobian) or at rest; a run with an
-//!   `in D` is one [`spline::Spline`] through every point instead;
+//!   to them (the line's speed mapped through the inverse Jacobian) or at rest; a motion
+//!   with an `in D` stops at its start and its target (where no line flies into or out of
+//!   it) and its own run is slowed down to exactly `D`;
 //! - a lone rest-to-rest `moveJ` without `via` is instead the time-optimal synchronized
 //!   S-curve ([`scurve::SCurve`]): every joint on one straight joint-space line, one profile,
 //!   as fast as the joint that needs longest allows.
 //!
 //! `chain.rs` cuts a chain into those parts and plans it, again with the lines handing over
 //! slower when a joint move cannot take over from them; `limits.rs` holds the limits and
-//! margins, `search.rs` the one numeric search, `messages.rs` every diagnostic.
+//! margins, `messages.rs` every diagnostic.
 //!
 //! `wait` holds; `suction` and `log` are events at the time the arm gets there (inside a chain,
 //! as it passes the target). `in D` stretches a motion to exactly `D`, or is an error whose help
@@ -31,7 +32,6 @@ mod limits;
 pub mod line;
 mod messages;
 pub mod scurve;
-mod search;
 pub mod spline;
 pub mod trajectory;
 

@@ -45,19 +45,67 @@ pub(super) struct RunEnds {
 }
 
 /// The run through `points` (at least two) between `ends` under `limits`, every joint within
-/// its range on `robot`, or `None` when no timing of it keeps the limits (only possible next to a line: stopping at every point is
-/// always possible from rest).
+/// its range on `robot`, or `None` when no timing of it keeps the limits (only possible next
+/// to a line: stopping at every point is always possible from rest).
 pub(super) fn plan_run(
     points: &[Joints],
     ends: &RunEnds,
     limits: &[ProfileLimits; DOF],
     robot: &Robot,
 ) -> Option<PieceRun> {
+    let problem = problem(points, ends, limits, robot);
+    let chosen = pass_velocities::choose(&problem)?;
+    timed(&chosen, &chosen.durations)
+}
+
+/// A run through `points` stopping at every point between its ends, each piece ready to be
+/// timed to a duration of its own (see [`StopAndGo::timed`]).
+pub(super) struct StopAndGo {
+    chosen: pass_velocities::Chosen,
+}
+
+impl StopAndGo {
+    /// Each piece's shortest duration.
+    pub(super) fn shortest(&self) -> &[f64] {
+        &self.chosen.durations
+    }
+
+    /// The run with these piece durations (one per piece), or `None` if a joint cannot take
+    /// one of them exactly (a piece with speeds at both ends cannot take every longer
+    /// duration; a piece from rest, or to rest from a line's state, mostly can).
+    pub(super) fn timed(&self, durations: &[f64]) -> Option<PieceRun> {
+        (durations.len() == self.chosen.pieces.len())
+            .then(|| timed(&self.chosen, durations))
+            .flatten()
+    }
+}
+
+/// The run through `points` between `ends` stopping at every point between them, or `None`
+/// as for [`plan_run`].
+pub(super) fn stop_and_go(
+    points: &[Joints],
+    ends: &RunEnds,
+    limits: &[ProfileLimits; DOF],
+    robot: &Robot,
+) -> Option<StopAndGo> {
+    let problem = problem(points, ends, limits, robot);
+    Some(StopAndGo {
+        chosen: pass_velocities::stop_and_go(&problem)?,
+    })
+}
+
+/// The problem of timing a run.
+fn problem<'a>(
+    points: &'a [Joints],
+    ends: &RunEnds,
+    limits: &'a [ProfileLimits; DOF],
+    robot: &Robot,
+) -> RunProblem<'a> {
     let ranges = std::array::from_fn(|i| {
         let l = &robot.limits()[i];
         (l.min, l.max)
     });
-    let problem = RunProblem {
+    RunProblem {
         ranges,
         points,
         start: ends.start,
@@ -65,10 +113,13 @@ pub(super) fn plan_run(
         start_loose: ends.start_is_line,
         end_loose: ends.end_is_line,
         limits,
-    };
-    let chosen = pass_velocities::choose(&problem)?;
+    }
+}
+
+/// The chosen pieces over `durations`.
+fn timed(chosen: &pass_velocities::Chosen, durations: &[f64]) -> Option<PieceRun> {
     let mut pieces = Vec::with_capacity(chosen.pieces.len());
-    for (piece, &duration) in chosen.pieces.iter().zip(&chosen.durations) {
+    for (piece, &duration) in chosen.pieces.iter().zip(durations) {
         pieces.push((duration, piece.profiles(duration)?));
     }
     Some(PieceRun::new(pieces))

@@ -199,9 +199,18 @@ impl Search<'_> {
     }
 }
 
-/// Chooses the passing velocities of a run and times its pieces with them; `None` if even
-/// stopping at every point cannot be timed (only next to a line, whose state is given).
-pub(super) fn choose(problem: &RunProblem<'_>) -> Option<Chosen> {
+/// The run at rest at every point between its ends, each piece at its shortest; `None` if
+/// it cannot be timed (only next to a line, whose state is given).
+pub(super) fn stop_and_go(problem: &RunProblem<'_>) -> Option<Chosen> {
+    let stop = stopped(problem)?;
+    Some(Chosen {
+        pieces: stop.pieces,
+        durations: stop.durations,
+    })
+}
+
+/// The search at its start: at rest at every point, every piece timed.
+fn stopped<'p>(problem: &'p RunProblem<'p>) -> Option<Search<'p>> {
     let points = problem.points;
     let last = points.len().checked_sub(1)?;
     let caps: Vec<[f64; DOF]> = (0..=last)
@@ -247,6 +256,15 @@ pub(super) fn choose(problem: &RunProblem<'_>) -> Option<Chosen> {
         durations: Vec::new(),
     };
     stop.time_all()?;
+    Some(stop)
+}
+
+/// Chooses the passing velocities of a run and times its pieces with them; `None` if even
+/// stopping at every point cannot be timed (only next to a line, whose state is given).
+pub(super) fn choose(problem: &RunProblem<'_>) -> Option<Chosen> {
+    let points = problem.points;
+    let last = points.len().checked_sub(1)?;
+    let mut stop = stopped(problem)?;
     if last < 2 {
         return Some(Chosen {
             pieces: stop.pieces,

@@ -56,6 +56,47 @@ impl JointProfile {
         }
     }
 
+    /// The same motion `factor` times slower (at least 1 in use: the velocities divided by
+    /// it, the accelerations by its square, the jerks by its cube, so every limit the profile
+    /// kept is kept; the positions, the path, are the same). A profile without phases, a joint
+    /// that does not move, holds for `factor` times its duration.
+    pub(super) fn slowed(&self, factor: f64) -> JointProfile {
+        let scale = |s: &State| State {
+            s: s.s,
+            v: s.v / factor,
+            a: s.a / (factor * factor),
+            j: s.j / (factor * factor * factor),
+        };
+        JointProfile {
+            phases: self
+                .phases
+                .iter()
+                .map(|p| Phase {
+                    start: p.start * factor,
+                    duration: p.duration * factor,
+                    at_start: scale(&p.at_start),
+                })
+                .collect(),
+            duration: self.duration * factor,
+            end: scale(&self.end),
+        }
+    }
+
+    /// The same joint still at the end of this profile for `duration` (a piece of a run whose
+    /// points are all the same, given a time of its own).
+    pub(super) fn held_for(&self, duration: f64) -> JointProfile {
+        JointProfile {
+            phases: ArrayVec::new(),
+            duration,
+            end: State {
+                v: 0.0,
+                a: 0.0,
+                j: 0.0,
+                ..self.end
+            },
+        }
+    }
+
     /// Duration, s.
     pub(super) fn duration(&self) -> f64 {
         self.duration

@@ -39,6 +39,39 @@ impl PieceRun {
         PieceRun { pieces }
     }
 
+    /// This run (which must start and end at rest, for the joins to stay continuous) slowed
+    /// down uniformly to take exactly `duration`: the same path, every velocity, acceleration
+    /// and jerk lower, so any duration not shorter than the run's is feasible. A run that does
+    /// not move (every point the same) holds its pieces for equal shares of `duration`.
+    pub(crate) fn stretched_to(&self, duration: f64) -> PieceRun {
+        let own = self.duration();
+        if own > 0.0 {
+            let factor = duration / own;
+            PieceRun::new(self.pieces.iter().map(|p| {
+                (
+                    p.duration * factor,
+                    p.joints.each_ref().map(|j| j.slowed(factor)),
+                )
+            }))
+        } else {
+            let share = duration / self.pieces.len().max(1) as f64;
+            PieceRun::new(
+                self.pieces
+                    .iter()
+                    .map(|p| (share, p.joints.each_ref().map(|j| j.held_for(share)))),
+            )
+        }
+    }
+
+    /// These runs back to back, as one (each starting where the one before ends).
+    pub(crate) fn joined(runs: impl IntoIterator<Item = PieceRun>) -> PieceRun {
+        PieceRun::new(
+            runs.into_iter()
+                .flat_map(|r| r.pieces)
+                .map(|p| (p.duration, p.joints)),
+        )
+    }
+
     /// Total duration, s.
     pub fn duration(&self) -> f64 {
         self.pieces.last().map_or(0.0, |p| p.start + p.duration)
