@@ -6,9 +6,11 @@
 //! spline's; the first and last also meet the end accelerations (0 from rest, or what a line
 //! needs when the spline flies into it), which a cubic cannot.
 //!
-//! The planner's joint runs (`joint_run.rs`) choose the knot times.
+//! The planner no longer times runs with it (runs of joint moves are fly pieces, `fly/`, with
+//! `in D` too); it remains a [`super::trajectory::Motion`] a segment can hold, which a unit
+//! test of the dense check builds by hand. [`Boundary`] and [`JointState`], here since the
+//! spline was the first joint motion, are used everywhere.
 
-use super::scurve::ProfileLimits;
 use crate::robot::{DOF, Joints};
 
 /// Velocity and acceleration at one end of a spline.
@@ -145,46 +147,6 @@ impl Spline {
         }
         out
     }
-
-    /// Each joint's lowest and highest position over `per_piece` samples of every piece, with
-    /// their times: `(min, at, max, at)`. A spline through points can swing past them.
-    pub fn position_range(&self, per_piece: usize) -> [(f64, f64, f64, f64); DOF] {
-        let mut range = [(f64::INFINITY, 0.0, f64::NEG_INFINITY, 0.0); DOF];
-        for piece in &self.pieces {
-            for k in 0..=per_piece {
-                let t = piece.start + piece.duration * k as f64 / per_piece as f64;
-                let q = self.sample(t).q;
-                for (i, r) in range.iter_mut().enumerate() {
-                    if q[i] < r.0 {
-                        (r.0, r.1) = (q[i], t);
-                    }
-                    if q[i] > r.2 {
-                        (r.2, r.3) = (q[i], t);
-                    }
-                }
-            }
-        }
-        range
-    }
-
-    /// The largest ratio of velocity, acceleration or jerk to its limit, over `per_piece`
-    /// samples of every piece and every joint.
-    pub fn peak_ratio(&self, limits: &[ProfileLimits; DOF], per_piece: usize) -> f64 {
-        let mut worst: f64 = 0.0;
-        for piece in &self.pieces {
-            for k in 0..=per_piece {
-                let t = piece.start + piece.duration * k as f64 / per_piece as f64;
-                let s = self.sample(t.min(piece.start + piece.duration * (1.0 - 1e-12)));
-                for (i, l) in limits.iter().enumerate() {
-                    worst = worst
-                        .max(s.qd[i].abs() / l.v)
-                        .max(s.qdd[i].abs() / l.a)
-                        .max(s.qddd[i].abs() / l.j);
-                }
-            }
-        }
-        worst
-    }
 }
 
 /// Knot velocities of the C2 cubic spline with clamped end velocities (Thomas algorithm, per
@@ -246,23 +208,6 @@ fn quintic((p0, v0, a0): (f64, f64, f64), (p1, v1, a1): (f64, f64, f64), h: f64)
         (-30.0 * d + (14.0 * v1 + 16.0 * v0) * h + (3.0 * a0 - 2.0 * a1) * h2) / (2.0 * h3 * h),
         (12.0 * d - 6.0 * (v1 + v0) * h + (a1 - a0) * h2) / (2.0 * h3 * h2),
     ]
-}
-
-/// Limits may be used up to this fraction: the samples the timing sees miss the peaks between
-/// them by less than this.
-pub const LIMIT_USE: f64 = 0.995;
-
-/// A first guess of the time between two points: what the slowest joint would need alone.
-pub fn guess_duration(from: &Joints, to: &Joints, limits: &[ProfileLimits; DOF]) -> f64 {
-    let mut t: f64 = 0.0;
-    for (i, l) in limits.iter().enumerate() {
-        let d = (to[i] - from[i]).abs();
-        t = t
-            .max(d / l.v)
-            .max(2.0 * (d / l.a).sqrt())
-            .max(2.0 * (d / l.j).cbrt());
-    }
-    t.max(0.05)
 }
 
 #[cfg(test)]
