@@ -434,7 +434,7 @@ fn worst_run_overshoot(run: &armscript::plan::fly::PieceRun, points: &[Joints]) 
 fn random_runs_with_in_d_take_exactly_d_and_keep_every_limit() {
     let robot = Robot::zju1();
     let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(13);
-    let (mut checked, mut at_shortest, mut flown) = (0, 0, 0);
+    let (mut checked, mut at_shortest, mut flown_into) = (0, 0, 0);
     for _ in 0..16 {
         let n = rng.random_range(2..=4);
         let points = random_points(&robot, &mut rng, 2 * n);
@@ -500,13 +500,21 @@ fn random_runs_with_in_d_take_exactly_d_and_keep_every_limit() {
             targets.extend(m.via.iter().map(radians));
             targets.push(radians(&m.target));
         }
+        // Which pieces belong to a motion with `in D`.
+        let fixed_piece: Vec<bool> = motions
+            .iter()
+            .flat_map(|m| vec![m.duration.is_some(); m.via.len() + 1])
+            .collect();
         let mut t = 0.0;
         for (k, d) in run.piece_durations().enumerate() {
             t += d;
             let miss = (run.sample(t).q - targets[k + 1]).amax();
             assert!(miss < 1e-9, "{text}: point {} missed by {miss}", k + 1);
-            if run.sample(t).qd.amax() > 1e-6 {
-                flown += 1;
+            let next_fixed = fixed_piece.get(k + 1).copied();
+            if run.sample(t).qd.amax() > 1e-6
+                && next_fixed.is_some_and(|next| next != fixed_piece[k])
+            {
+                flown_into += 1;
             }
         }
         let overshoot = worst_run_overshoot(run, &targets);
@@ -517,9 +525,12 @@ fn random_runs_with_in_d_take_exactly_d_and_keep_every_limit() {
         checked += 1;
     }
     // The properties mean something only if most runs plan, some at the shortest D, and some
-    // pass a point on the move.
+    // fly into or out of a motion with `in D`.
     assert!(checked >= 12, "{checked}");
-    assert!(at_shortest > 0 && flown > 0, "{at_shortest} {flown}");
+    assert!(
+        at_shortest > 0 && flown_into > 0,
+        "{at_shortest} {flown_into}"
+    );
 }
 
 #[test]

@@ -58,6 +58,7 @@ impl Planner<'_> {
                 .map(|(d, span)| (owner[k], d, span))
         };
         let stretches = stretches(owner.len(), fixed);
+        let several = stretches.len() > 1;
         let mut timed = Vec::with_capacity(stretches.len());
         for (pieces, fixed) in stretches {
             let (first, last) = (pieces.start, pieces.end);
@@ -91,7 +92,23 @@ impl Planner<'_> {
                 }
             }
         }
-        self.push_pieces(motions, run, PieceRun::joined(timed))
+        let mut timed = PieceRun::joined(timed);
+        if several {
+            // Stopped where a motion with `in D` starts and ends: search the passing velocities
+            // again from there, every piece of those motions keeping its duration.
+            let pinned: Vec<Option<f64>> = timed
+                .piece_durations()
+                .enumerate()
+                .map(|(k, d)| fixed(k).map(|_| d))
+                .collect();
+            if let Some(faster) =
+                fly::improve_run(&points, &ends, &limits, self.robot, &timed, &pinned)
+                && faster.duration() < timed.duration()
+            {
+                timed = faster;
+            }
+        }
+        self.push_pieces(motions, run, timed)
     }
 
     /// One `moveJ` segment per motion of the run, each as long as its pieces (one per `via`

@@ -58,6 +58,23 @@ pub(super) fn plan_run(
     timed(&chosen, &chosen.durations)
 }
 
+/// The run through `points` between `ends` with the passing velocities searched again from
+/// those of `start` (a timing of the same run), every piece `k` with `pinned[k]` taking
+/// exactly that long; `None` if that search cannot start from `start` or its result cannot
+/// be timed. (Used to fly into and out of motions with `in D`, which `start` stops at.)
+pub(super) fn improve_run(
+    points: &[Joints],
+    ends: &RunEnds,
+    limits: &[ProfileLimits; DOF],
+    robot: &Robot,
+    start: &PieceRun,
+    pinned: &[Option<f64>],
+) -> Option<PieceRun> {
+    let problem = problem(points, ends, limits, robot);
+    let chosen = pass_velocities::improve(&problem, &start.point_velocities(), pinned)?;
+    timed(&chosen, &chosen.durations)
+}
+
 /// A run through `points` stopping at every point between its ends, each piece ready to be
 /// timed to a duration of its own (see [`StopAndGo::timed`]).
 pub(super) struct StopAndGo {

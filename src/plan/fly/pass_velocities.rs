@@ -65,6 +65,8 @@ struct Search<'p> {
     windows: Vec<[(f64, f64); DOF]>,
     pieces: Vec<Piece>,
     durations: Vec<f64>,
+    /// Per piece, the exact duration it must take (a piece of a motion with `in D`), if any.
+    pinned: Vec<Option<f64>>,
 }
 
 impl Search<'_> {
@@ -117,7 +119,10 @@ impl Search<'_> {
             self.windows[k][i],
             self.loose(k).map(|w| w[i]),
         )?;
-        let duration = self.pieces[k].duration_with(i, &joint)?;
+        let duration = match self.pinned[k] {
+            Some(d) => joint.fits(d).then_some(d)?,
+            None => self.pieces[k].duration_with(i, &joint)?,
+        };
         Some((joint, duration))
     }
 
@@ -128,7 +133,11 @@ impl Search<'_> {
         self.durations = self
             .pieces
             .iter()
-            .map(Piece::duration)
+            .zip(&self.pinned)
+            .map(|(piece, pinned)| match pinned {
+                Some(d) => piece.joints.iter().all(|j| j.fits(*d)).then_some(*d),
+                None => piece.duration(),
+            })
             .collect::<Option<_>>()?;
         Some(())
     }
@@ -159,6 +168,9 @@ impl Search<'_> {
     /// be longer than its slowest joint for the others): only then can its velocities at the
     /// piece's ends shorten the piece.
     fn binds(&self, k: usize, i: usize) -> bool {
+        if self.pinned[k].is_some() {
+            return false;
+        }
         let piece = &self.pieces[k];
         let duration = self.durations[k];
         let slowest = piece
@@ -254,9 +266,38 @@ fn stopped<'p>(problem: &'p RunProblem<'p>) -> Option<Search<'p>> {
         windows,
         pieces: Vec::new(),
         durations: Vec::new(),
+        pinned: vec![None; last],
     };
     stop.time_all()?;
     Some(stop)
+}
+
+/// The passing velocities of a run searched from `velocities` (one per point; the run's ends
+/// are the problem's), every piece `k` with `pinned[k]` taking exactly that: the others as
+/// short as the search finds. `None` if the start cannot be timed so.
+pub(super) fn improve(
+    problem: &RunProblem<'_>,
+    velocities: &[Joints],
+    pinned: &[Option<f64>],
+) -> Option<Chosen> {
+    let mut search = stopped(problem)?;
+    if velocities.len() != search.share.len() || pinned.len() != search.pinned.len() {
+        return None;
+    }
+    for ((share, caps), v) in search.share.iter_mut().zip(&search.caps).zip(velocities) {
+        for i in 0..DOF {
+            if caps[i] > 0.0 {
+                share[i] = (v[i] / caps[i]).clamp(-1.0, 1.0);
+            }
+        }
+    }
+    search.pinned = pinned.to_vec();
+    search.time_all()?;
+    search.descend();
+    Some(Chosen {
+        pieces: search.pieces,
+        durations: search.durations,
+    })
 }
 
 /// Chooses the passing velocities of a run and times its pieces with them; `None` if even

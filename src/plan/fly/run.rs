@@ -72,6 +72,22 @@ impl PieceRun {
         )
     }
 
+    /// The velocity at every point: where the run starts, and at the end of each piece.
+    pub(super) fn point_velocities(&self) -> Vec<Joints> {
+        let start = self
+            .pieces
+            .first()
+            .map(|p| Joints::from_fn(|i, _| p.joints[i].sample(0.0).v));
+        start
+            .into_iter()
+            .chain(
+                self.pieces
+                    .iter()
+                    .map(|p| Joints::from_fn(|i, _| p.joints[i].sample(p.duration).v)),
+            )
+            .collect()
+    }
+
     /// Total duration, s.
     pub fn duration(&self) -> f64 {
         self.pieces.last().map_or(0.0, |p| p.start + p.duration)
