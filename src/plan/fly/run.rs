@@ -140,3 +140,54 @@ impl PieceRun {
         range
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::{RunEnds, plan_run};
+    use crate::plan::scurve::ProfileLimits;
+    use crate::plan::spline::Boundary;
+    use crate::robot::{DOF, Joints, Robot};
+
+    const L: ProfileLimits = ProfileLimits {
+        v: 2.0,
+        a: 4.0,
+        j: 30.0,
+    };
+
+    #[test]
+    fn a_run_stretched_is_the_same_path_slower_and_exactly_as_long() {
+        let robot = Robot::zju1();
+        let points = [
+            Joints::from([0.0, 0.1, 0.2, 0.0, 0.3, 0.0]),
+            Joints::from([0.6, -0.2, 0.5, 0.4, 0.1, -0.3]),
+            Joints::from([0.9, 0.3, 0.1, 0.2, 0.6, 0.2]),
+        ];
+        let ends = RunEnds {
+            start: Boundary::rest(),
+            end: Boundary::rest(),
+            start_is_line: false,
+            end_is_line: false,
+        };
+        let run = plan_run(&points, &ends, &[L; DOF], &robot).expect("from rest");
+        let t = run.duration();
+        for factor in [1.0, 1.7, 40.0] {
+            let slow = run.stretched_to(t * factor);
+            assert!((slow.duration() - t * factor).abs() <= 1e-12 * t * factor);
+            for k in 0..=200 {
+                let tau = t * f64::from(k) / 200.0;
+                let (a, b) = (run.sample(tau), slow.sample(tau * factor));
+                assert!((a.q - b.q).amax() < 1e-12);
+                assert!((a.qd / factor - b.qd).amax() < 1e-12);
+                assert!((a.qdd / (factor * factor) - b.qdd).amax() < 1e-12);
+                assert!((a.qddd / factor.powi(3) - b.qddd).amax() < 1e-9);
+            }
+            let end = slow.sample(slow.duration());
+            assert!((end.q - points[2]).amax() < 1e-12 && end.qd.amax() < 1e-12);
+        }
+        // A run that does not move holds for the time asked.
+        let still = plan_run(&[points[0], points[0]], &ends, &[L; DOF], &robot).expect("still");
+        let held = still.stretched_to(2.0);
+        assert!((held.duration() - 2.0).abs() < 1e-12);
+        assert!((held.sample(1.0).q - points[0]).amax() < 1e-12);
+    }
+}
