@@ -4,14 +4,17 @@
 //! - `pass_velocities.rs` chooses the velocity each joint passes each point at (acceleration
 //!   0 there): in the direction the joint moves on both sides, no faster than it could stop
 //!   in either piece; by a derivative-free search over the run's total time that starts from
-//!   rest at every point, so the run is never slower than stopping at each point;
+//!   rest at every point, so the run is never slower than stopping at each point; the same
+//!   search can start from a given timing with some pieces pinned to exact durations (the
+//!   pieces of a motion with `in D`, `improve_run`);
 //! - `piece.rs` times one piece between two points: as long as its slowest joint needs alone,
 //!   every other joint stretched to that duration;
 //! - `one_joint.rs` times one joint over one piece: the shortest jerk-limited profile between
 //!   its two states, or one of exactly a given duration; it keeps the joint between the two
 //!   points (next to a line, a joint the line hands over moving away may have to turn back);
 //! - `profile.rs` is one joint's profile over a piece (phases of constant jerk), `run.rs` the
-//!   timed run the trajectory samples.
+//!   timed run the trajectory samples; a run from rest to rest can be slowed down uniformly to
+//!   any longer duration (`PieceRun::stretched_to`, for `in D`).
 //!
 //! Pure and deterministic; the cost is bounded by the number of points (a fixed number of
 //! search steps per passing velocity).

@@ -10,7 +10,9 @@
 //! guess (a joint moving the same way on both sides at one and a half times the slower of its
 //! mean speeds there, one turning back at rest); the shorter result is taken. Since a change
 //! is kept only when it shortens the run, the result is never slower than stopping at every
-//! point.
+//! point. A piece may be *pinned* to an exact duration (a piece of a motion with `in D`,
+//! [`improve`]): then a change is kept only if every joint can still take exactly that, and
+//! only the pieces that are not pinned count as getting shorter.
 
 use super::one_joint::OneJoint;
 use super::piece::{Piece, one_joint};
