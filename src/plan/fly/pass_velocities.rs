@@ -10,7 +10,9 @@
 //! guess (a joint moving the same way on both sides at one and a half times the slower of its
 //! mean speeds there, one turning back at rest); the shorter result is taken. Since a change
 //! is kept only when it shortens the run, the result is never slower than stopping at every
-//! point.
+//! point. A piece may be *pinned* to an exact duration (a piece of a motion with `in D`,
+//! [`improve`]): then a change is kept only if every joint can still take exactly that, and
+//! only the pieces that are not pinned count as getting shorter.
 
 use super::one_joint::OneJoint;
 use super::piece::{Piece, one_joint};
@@ -65,6 +67,8 @@ struct Search<'p> {
     windows: Vec<[(f64, f64); DOF]>,
     pieces: Vec<Piece>,
     durations: Vec<f64>,
+    /// Per piece, the exact duration it must take (a piece of a motion with `in D`), if any.
+    pinned: Vec<Option<f64>>,
 }
 
 impl Search<'_> {
@@ -117,7 +121,10 @@ impl Search<'_> {
             self.windows[k][i],
             self.loose(k).map(|w| w[i]),
         )?;
-        let duration = self.pieces[k].duration_with(i, &joint)?;
+        let duration = match self.pinned[k] {
+            Some(d) => joint.fits(d).then_some(d)?,
+            None => self.pieces[k].duration_with(i, &joint)?,
+        };
         Some((joint, duration))
     }
 
@@ -128,7 +135,11 @@ impl Search<'_> {
         self.durations = self
             .pieces
             .iter()
-            .map(Piece::duration)
+            .zip(&self.pinned)
+            .map(|(piece, pinned)| match pinned {
+                Some(d) => piece.joints.iter().all(|j| j.fits(*d)).then_some(*d),
+                None => piece.duration(),
+            })
             .collect::<Option<_>>()?;
         Some(())
     }
@@ -159,6 +170,9 @@ impl Search<'_> {
     /// be longer than its slowest joint for the others): only then can its velocities at the
     /// piece's ends shorten the piece.
     fn binds(&self, k: usize, i: usize) -> bool {
+        if self.pinned[k].is_some() {
+            return false;
+        }
         let piece = &self.pieces[k];
         let duration = self.durations[k];
         let slowest = piece
@@ -199,9 +213,18 @@ impl Search<'_> {
     }
 }
 
-/// Chooses the passing velocities of a run and times its pieces with them; `None` if even
-/// stopping at every point cannot be timed (only next to a line, whose state is given).
-pub(super) fn choose(problem: &RunProblem<'_>) -> Option<Chosen> {
+/// The run at rest at every point between its ends, each piece at its shortest; `None` if
+/// it cannot be timed (only next to a line, whose state is given).
+pub(super) fn stop_and_go(problem: &RunProblem<'_>) -> Option<Chosen> {
+    let stop = stopped(problem)?;
+    Some(Chosen {
+        pieces: stop.pieces,
+        durations: stop.durations,
+    })
+}
+
+/// The search at its start: at rest at every point, every piece timed.
+fn stopped<'p>(problem: &'p RunProblem<'p>) -> Option<Search<'p>> {
     let points = problem.points;
     let last = points.len().checked_sub(1)?;
     let caps: Vec<[f64; DOF]> = (0..=last)
@@ -245,8 +268,46 @@ pub(super) fn choose(problem: &RunProblem<'_>) -> Option<Chosen> {
         windows,
         pieces: Vec::new(),
         durations: Vec::new(),
+        pinned: vec![None; last],
     };
     stop.time_all()?;
+    Some(stop)
+}
+
+/// The passing velocities of a run searched from `velocities` (one per point; the run's ends
+/// are the problem's), every piece `k` with `pinned[k]` taking exactly that: the others as
+/// short as the search finds. `None` if the start cannot be timed so.
+pub(super) fn improve(
+    problem: &RunProblem<'_>,
+    velocities: &[Joints],
+    pinned: &[Option<f64>],
+) -> Option<Chosen> {
+    let mut search = stopped(problem)?;
+    if velocities.len() != search.share.len() || pinned.len() != search.pinned.len() {
+        return None;
+    }
+    for ((share, caps), v) in search.share.iter_mut().zip(&search.caps).zip(velocities) {
+        for i in 0..DOF {
+            if caps[i] > 0.0 {
+                share[i] = (v[i] / caps[i]).clamp(-1.0, 1.0);
+            }
+        }
+    }
+    search.pinned = pinned.to_vec();
+    search.time_all()?;
+    search.descend();
+    Some(Chosen {
+        pieces: search.pieces,
+        durations: search.durations,
+    })
+}
+
+/// Chooses the passing velocities of a run and times its pieces with them; `None` if even
+/// stopping at every point cannot be timed (only next to a line, whose state is given).
+pub(super) fn choose(problem: &RunProblem<'_>) -> Option<Chosen> {
+    let points = problem.points;
+    let last = points.len().checked_sub(1)?;
+    let mut stop = stopped(problem)?;
     if last < 2 {
         return Some(Chosen {
             pieces: stop.pieces,

@@ -39,6 +39,55 @@ impl PieceRun {
         PieceRun { pieces }
     }
 
+    /// This run (which must start and end at rest, for the joins to stay continuous) slowed
+    /// down uniformly to take exactly `duration`: the same path, every velocity, acceleration
+    /// and jerk lower, so any duration not shorter than the run's is feasible. A run that does
+    /// not move (every point the same) holds its pieces for equal shares of `duration`.
+    pub(crate) fn stretched_to(&self, duration: f64) -> PieceRun {
+        let own = self.duration();
+        if own > 0.0 {
+            let factor = duration / own;
+            PieceRun::new(self.pieces.iter().map(|p| {
+                (
+                    p.duration * factor,
+                    p.joints.each_ref().map(|j| j.slowed(factor)),
+                )
+            }))
+        } else {
+            let share = duration / self.pieces.len().max(1) as f64;
+            PieceRun::new(
+                self.pieces
+                    .iter()
+                    .map(|p| (share, p.joints.each_ref().map(|j| j.held_for(share)))),
+            )
+        }
+    }
+
+    /// These runs back to back, as one (each starting where the one before ends).
+    pub(crate) fn joined(runs: impl IntoIterator<Item = PieceRun>) -> PieceRun {
+        PieceRun::new(
+            runs.into_iter()
+                .flat_map(|r| r.pieces)
+                .map(|p| (p.duration, p.joints)),
+        )
+    }
+
+    /// The velocity at every point: where the run starts, and at the end of each piece.
+    pub(super) fn point_velocities(&self) -> Vec<Joints> {
+        let start = self
+            .pieces
+            .first()
+            .map(|p| Joints::from_fn(|i, _| p.joints[i].sample(0.0).v));
+        start
+            .into_iter()
+            .chain(
+                self.pieces
+                    .iter()
+                    .map(|p| Joints::from_fn(|i, _| p.joints[i].sample(p.duration).v)),
+            )
+            .collect()
+    }
+
     /// Total duration, s.
     pub fn duration(&self) -> f64 {
         self.pieces.last().map_or(0.0, |p| p.start + p.duration)
@@ -89,5 +138,56 @@ impl PieceRun {
             }
         }
         range
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::{RunEnds, plan_run};
+    use crate::plan::scurve::ProfileLimits;
+    use crate::plan::spline::Boundary;
+    use crate::robot::{DOF, Joints, Robot};
+
+    const L: ProfileLimits = ProfileLimits {
+        v: 2.0,
+        a: 4.0,
+        j: 30.0,
+    };
+
+    #[test]
+    fn a_run_stretched_is_the_same_path_slower_and_exactly_as_long() {
+        let robot = Robot::zju1();
+        let points = [
+            Joints::from([0.0, 0.1, 0.2, 0.0, 0.3, 0.0]),
+            Joints::from([0.6, -0.2, 0.5, 0.4, 0.1, -0.3]),
+            Joints::from([0.9, 0.3, 0.1, 0.2, 0.6, 0.2]),
+        ];
+        let ends = RunEnds {
+            start: Boundary::rest(),
+            end: Boundary::rest(),
+            start_is_line: false,
+            end_is_line: false,
+        };
+        let run = plan_run(&points, &ends, &[L; DOF], &robot).expect("from rest");
+        let t = run.duration();
+        for factor in [1.0, 1.7, 40.0] {
+            let slow = run.stretched_to(t * factor);
+            assert!((slow.duration() - t * factor).abs() <= 1e-12 * t * factor);
+            for k in 0..=200 {
+                let tau = t * f64::from(k) / 200.0;
+                let (a, b) = (run.sample(tau), slow.sample(tau * factor));
+                assert!((a.q - b.q).amax() < 1e-12);
+                assert!((a.qd / factor - b.qd).amax() < 1e-12);
+                assert!((a.qdd / (factor * factor) - b.qdd).amax() < 1e-12);
+                assert!((a.qddd / factor.powi(3) - b.qddd).amax() < 1e-9);
+            }
+            let end = slow.sample(slow.duration());
+            assert!((end.q - points[2]).amax() < 1e-12 && end.qd.amax() < 1e-12);
+        }
+        // A run that does not move holds for the time asked.
+        let still = plan_run(&[points[0], points[0]], &ends, &[L; DOF], &robot).expect("still");
+        let held = still.stretched_to(2.0);
+        assert!((held.duration() - 2.0).abs() < 1e-12);
+        assert!((held.sample(1.0).q - points[0]).amax() < 1e-12);
     }
 }
