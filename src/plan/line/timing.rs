@@ -168,13 +168,7 @@ impl LineProfile {
         let timing = if let Some(curve) = linear_curve(&path, limits, entry, exit) {
             Timing::Curve(Box::new(curve))
         } else {
-            let [first, second] =
-                WIDEN_SHARES.map(|share| averaged(&path, limits, entry, exit, share));
-            let averaged = if second.duration() < first.duration() {
-                second
-            } else {
-                first
-            };
+            let averaged = fastest_averaged(&path, limits, entry, exit);
             match one_zone(&path, limits, entry, exit) {
                 Some(curve) if curve.duration() < averaged.duration() => {
                     Timing::Curve(Box::new(curve))
@@ -395,17 +389,52 @@ fn one_zone(path: &LinePath, limits: &LineLimits, entry: f64, exit: f64) -> Opti
 /// excess widens the window rather than slows the profile down where it is: the first suits
 /// lines whose excess is mostly the window's, the second lines whose joints' jerk near the
 /// peak speed is much the speed's own terms (a window widened for those costs its width on the
-/// whole line). Both are planned; the faster is kept.
-const WIDEN_SHARES: [f64; 2] = [0.5, 0.9];
+/// whole line), the third (never) lines where a few places need it and slowing those down is
+/// cheaper than a wider window everywhere. All are planned; the fastest is kept.
+const WIDEN_SHARES: [f64; 3] = [0.5, 0.9, f64::INFINITY];
+
+/// The shares of each joint's acceleration limit the averaged profile is planned to, its
+/// window `a / j` narrowed with it: a short line, or one whose joints swing from speeding up to
+/// slowing down, loses less to a narrower window than to the lower acceleration (as a
+/// jerk-limited optimum that never reaches its full acceleration). All are planned where the
+/// jerk binds; the fastest is kept.
+const ACCEL_SHARES: [f64; 3] = [1.0, 0.8, 0.6];
+
+/// The fastest of the averaged profiles over [`WIDEN_SHARES`] and [`ACCEL_SHARES`] (only the
+/// full acceleration when the jerk is so high that the window is negligible).
+fn fastest_averaged(path: &LinePath, limits: &LineLimits, entry: f64, exit: f64) -> Averaged {
+    let binds = limits.joints.iter().any(|l| l.a / l.j > 10.0 * MIN_WINDOW);
+    let accel_shares = if binds {
+        &ACCEL_SHARES[..]
+    } else {
+        &ACCEL_SHARES[..1]
+    };
+    let mut best = averaged(path, limits, entry, exit, WIDEN_SHARES[0], 1.0);
+    for &accel_share in accel_shares {
+        for &widen_share in &WIDEN_SHARES {
+            if accel_share >= 1.0 && widen_share <= WIDEN_SHARES[0] {
+                continue;
+            }
+            let next = averaged(path, limits, entry, exit, widen_share, accel_share);
+            if next.duration() < best.duration() {
+                best = next;
+            }
+        }
+    }
+    best
+}
 
 /// The phase-plane profile averaged, checked and tightened until every joint keeps its limits,
-/// the window widened for an excess whose path share is at least `widen_share`.
+/// planned to `accel_share` of each joint's acceleration (its window the ramp of that
+/// acceleration at the joint's jerk), the window widened for an excess whose path share is at
+/// least `widen_share`.
 fn averaged(
     path: &LinePath,
     limits: &LineLimits,
     entry: f64,
     exit: f64,
     widen_share: f64,
+    accel_share: f64,
 ) -> Averaged {
     let n = path.grid().len() - 1;
     let (speed, accel, linear_jerk) = linear_caps(path, limits);
@@ -415,14 +444,15 @@ fn averaged(
         speed,
         accel,
         v: limits.joints.map(|l| l.v * USE),
-        a: limits.joints.map(|l| l.a * USE),
+        a: limits.joints.map(|l| l.a * USE * accel_share),
         j: limits.joints.map(|l| l.j * USE_JERK),
     };
-    // The ramp time of a joint's full acceleration at its jerk (at the shares planned to).
+    // The ramp time of the acceleration planned to at the joint's jerk (at the shares planned
+    // to).
     let tau = limits
         .joints
         .iter()
-        .map(|l| l.a * USE / (l.j * USE_JERK))
+        .map(|l| l.a * USE * accel_share / (l.j * USE_JERK))
         .fold(MIN_WINDOW, f64::max);
     let mut shape = Shape {
         scale: vec![1.0; n + 1],
