@@ -5,9 +5,10 @@
 //! At every grid point each joint `i` must keep `|q'_i| u-dot <= v_i` and
 //! `|q''_i x + q'_i u-ddot| <= a_i` (the constraint is checked at the start of each interval
 //! with the interval's acceleration, as TOPP-RA does), the tool its linear speed and
-//! acceleration, and `|q'''_i| u-dot^3` at most half the joint's jerk (the rest is left for the
-//! other terms of the joint jerk, see [`super::jerk`]). For a given `x` the feasible `u-ddot`
-//! is an interval; the largest `x` for which it is not empty is the maximum velocity curve.
+//! acceleration, and `|q'''_i| u-dot^3` at most a share of the joint's jerk (half: the rest is
+//! left for the other terms of the joint jerk, see [`super::jerk`]). For a given `x` the
+//! feasible `u-ddot` is an interval; the largest `x` for which it is not empty is the maximum
+//! velocity curve.
 //! A backward pass finds the largest `x` at each point from which the end can still be
 //! reached (the controllable set, an interval from 0 because the lower bound of `u-ddot` is
 //! convex in `x`), and a forward pass accelerates at the most the joints allow within it.
@@ -48,6 +49,9 @@ pub(super) struct PlaneLimits {
     pub(super) a: [f64; DOF],
     /// Joint jerks.
     pub(super) j: [f64; DOF],
+    /// The share of each joint's jerk that the speed's own term `q''' u-dot^3` may take (the
+    /// rest is left for the terms of the path's acceleration and jerk).
+    pub(super) speed_jerk: f64,
 }
 
 /// A grid point of the profile: where, how fast, and the acceleration to the next point.
@@ -146,7 +150,8 @@ pub(super) fn optimal(
             for i in 0..DOF {
                 let d3 = r.dddq[i].abs();
                 if d3 > 0.0 {
-                    jerk_speed = jerk_speed.min((0.5 * limits.j[i] * s * s * s / d3).cbrt());
+                    jerk_speed =
+                        jerk_speed.min((limits.speed_jerk * limits.j[i] * s * s * s / d3).cbrt());
                 }
             }
             Point {
@@ -210,6 +215,7 @@ mod tests {
             v: [2.0; DOF],
             a: [4.0; DOF],
             j: [f64::INFINITY; DOF],
+            speed_jerk: 0.5,
         }
     }
 

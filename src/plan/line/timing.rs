@@ -37,6 +37,10 @@ const USE: f64 = 0.998;
 /// grid values, rougher than `q'` and `q''`).
 const USE_JERK: f64 = 0.98;
 
+/// The share of each joint's jerk limit the phase plane lets the speed's own term
+/// `q''' u-dot^3` take: the rest is left for the terms of the path's acceleration and jerk.
+const SPEED_JERK: f64 = 0.5;
+
 /// The most the window widens by in one round.
 const WIDEN_STEP: f64 = 1.08;
 
@@ -400,6 +404,22 @@ const WIDEN_SHARES: [f64; 3] = [0.5, 0.9, f64::INFINITY];
 /// jerk binds; the fastest is kept.
 const ACCEL_SHARES: [f64; 3] = [1.0, 0.8, 0.6];
 
+/// One way of planning the averaged profile, see [`averaged`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Candidate {
+    /// An excess of the joints' jerk whose path share is at least this widens the window.
+    widen: f64,
+    /// The share of each joint's acceleration planned to (the window its ramp at the jerk).
+    accel: f64,
+}
+
+/// The first candidate: the full acceleration, the window widened at half the jerk's path
+/// share.
+const FIRST: Candidate = Candidate {
+    widen: WIDEN_SHARES[0],
+    accel: 1.0,
+};
+
 /// The fastest of the averaged profiles over [`WIDEN_SHARES`] and [`ACCEL_SHARES`] (only the
 /// full acceleration when the jerk is so high that the window is negligible).
 fn fastest_averaged(path: &LinePath, limits: &LineLimits, entry: f64, exit: f64) -> Averaged {
@@ -409,13 +429,14 @@ fn fastest_averaged(path: &LinePath, limits: &LineLimits, entry: f64, exit: f64)
     } else {
         &ACCEL_SHARES[..1]
     };
-    let mut best = averaged(path, limits, entry, exit, WIDEN_SHARES[0], 1.0);
-    for &accel_share in accel_shares {
-        for &widen_share in &WIDEN_SHARES {
-            if accel_share >= 1.0 && widen_share <= WIDEN_SHARES[0] {
+    let mut best = averaged(path, limits, entry, exit, FIRST);
+    for &accel in accel_shares {
+        for &widen in &WIDEN_SHARES {
+            let candidate = Candidate { widen, accel };
+            if candidate == FIRST {
                 continue;
             }
-            let next = averaged(path, limits, entry, exit, widen_share, accel_share);
+            let next = averaged(path, limits, entry, exit, candidate);
             if next.duration() < best.duration() {
                 best = next;
             }
@@ -425,16 +446,15 @@ fn fastest_averaged(path: &LinePath, limits: &LineLimits, entry: f64, exit: f64)
 }
 
 /// The phase-plane profile averaged, checked and tightened until every joint keeps its limits,
-/// planned to `accel_share` of each joint's acceleration (its window the ramp of that
-/// acceleration at the joint's jerk), the window widened for an excess whose path share is at
-/// least `widen_share`.
+/// planned as `candidate` says: to a share of each joint's acceleration (its window the ramp
+/// of that acceleration at the joint's jerk), the window widened for an excess whose path
+/// share is at least its `widen`.
 fn averaged(
     path: &LinePath,
     limits: &LineLimits,
     entry: f64,
     exit: f64,
-    widen_share: f64,
-    accel_share: f64,
+    candidate: Candidate,
 ) -> Averaged {
     let n = path.grid().len() - 1;
     let (speed, accel, linear_jerk) = linear_caps(path, limits);
@@ -444,15 +464,16 @@ fn averaged(
         speed,
         accel,
         v: limits.joints.map(|l| l.v * USE),
-        a: limits.joints.map(|l| l.a * USE * accel_share),
+        a: limits.joints.map(|l| l.a * USE * candidate.accel),
         j: limits.joints.map(|l| l.j * USE_JERK),
+        speed_jerk: SPEED_JERK,
     };
     // The ramp time of the acceleration planned to at the joint's jerk (at the shares planned
     // to).
     let tau = limits
         .joints
         .iter()
-        .map(|l| l.a * USE * accel_share / (l.j * USE_JERK))
+        .map(|l| l.a * USE * candidate.accel / (l.j * USE_JERK))
         .fold(MIN_WINDOW, f64::max);
     let mut shape = Shape {
         scale: vec![1.0; n + 1],
@@ -476,7 +497,7 @@ fn averaged(
             let (a, b) = profile.span_at(t);
             let lo = ((a.min(p.u) * n as f64).floor() as usize).saturating_sub(1);
             let hi = ((b.max(p.u) * n as f64).ceil() as usize + 1).min(n);
-            if linear_over > 1.0 || (jerk_over > 1.0 && usage.path_jerk_share >= widen_share) {
+            if linear_over > 1.0 || (jerk_over > 1.0 && usage.path_jerk_share >= candidate.widen) {
                 // A change of acceleration too large for the window: a wider one, by steps
                 // (only the path's own term falls with it).
                 let by = jerk_over.max(linear_over).min(WIDEN_STEP);
