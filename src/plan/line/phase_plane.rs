@@ -130,12 +130,13 @@ impl Point<'_> {
 /// The time-optimal knots on the grid `u0 + k (u1 - u0) / n` (`rates` has `n + 1` entries),
 /// from `u-dot` at most `entry` to at most `exit`, with each point's joint limits scaled by its
 /// `scale` (speed by `s`, acceleration by `s^2`, jerk by `s^3`, as a local slow-down in time
-/// would) and `x` at most its `ceiling`. Returns the knots; the first and last `x` are the
+/// would), its joint accelerations further by its `accel` share, and `x` at most its
+/// `ceiling`. Returns the knots; the first and last `x` are the
 /// entry and exit actually used, which may be lower than asked.
 pub(super) fn optimal(
     (u0, u1): (f64, f64),
     rates: &[Rates],
-    (scale, ceiling): (&[f64], &[f64]),
+    (scale, accel, ceiling): (&[f64], &[f64], &[f64]),
     limits: &PlaneLimits,
     entry: f64,
     exit: f64,
@@ -144,8 +145,8 @@ pub(super) fn optimal(
     let step = (u1 - u0) / n as f64;
     let points: Vec<Point<'_>> = rates
         .iter()
-        .zip(scale.iter().zip(ceiling))
-        .map(|(r, (&s, &ceiling))| {
+        .zip(scale.iter().zip(accel).zip(ceiling))
+        .map(|(r, ((&s, &share), &ceiling))| {
             let mut jerk_speed = f64::INFINITY;
             for i in 0..DOF {
                 let d3 = r.dddq[i].abs();
@@ -157,7 +158,7 @@ pub(super) fn optimal(
             Point {
                 rates: r,
                 v: limits.v.map(|v| v * s),
-                a: limits.a.map(|a| a * s * s),
+                a: limits.a.map(|a| a * s * s * share),
                 speed: limits.speed,
                 accel: limits.accel,
                 jerk_speed,
@@ -236,7 +237,7 @@ mod tests {
         let knots = optimal(
             (0.0, 1.0),
             &rates,
-            (&[1.0; 2001], &[f64::INFINITY; 2001]),
+            (&[1.0; 2001], &[1.0; 2001], &[f64::INFINITY; 2001]),
             &limits(),
             0.0,
             0.0,
@@ -268,7 +269,7 @@ mod tests {
         let knots = optimal(
             (0.0, 1.0),
             &rates,
-            (&[1.0; 101], &[f64::INFINITY; 101]),
+            (&[1.0; 101], &[1.0; 101], &[f64::INFINITY; 101]),
             &limits(),
             0.0,
             0.0,

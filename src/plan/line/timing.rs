@@ -41,6 +41,11 @@ const USE_JERK: f64 = 0.98;
 /// `q''' u-dot^3` take: the rest is left for the terms of the path's acceleration and jerk.
 const SPEED_JERK: f64 = 0.5;
 
+/// A joint jerk too high, not widened for, whose speed term (`q''' u-dot^3`) is less than this
+/// share of it is lowered by less acceleration where it is (when the candidate says so; else
+/// by a lower speed there).
+const SLOW_SPEED_SHARE: f64 = 0.5;
+
 /// The most the window widens by in one round.
 const WIDEN_STEP: f64 = 1.08;
 
@@ -108,6 +113,9 @@ struct Usage {
     /// The share of the worst jerk that is the path's own (`q' u-dddot`), which a wider
     /// window lowers.
     path_jerk_share: f64,
+    /// The share of the worst jerk that is the speed's own term (`q''' u-dot^3`), which only a
+    /// lower speed lowers.
+    speed_jerk_share: f64,
 }
 
 impl Usage {
@@ -119,13 +127,15 @@ impl Usage {
             let v = (dq[i] * p.ud).abs() / l.v;
             let a = (ddq[i] * p.ud * p.ud + dq[i] * p.udd).abs() / l.a;
             let own = dq[i] * p.uddd;
-            let jerk = own + 3.0 * ddq[i] * p.ud * p.udd + dddq[i] * p.ud * p.ud * p.ud;
+            let cubed = dddq[i] * p.ud * p.ud * p.ud;
+            let jerk = own + 3.0 * ddq[i] * p.ud * p.udd + cubed;
             let j = jerk.abs() / l.j;
             out.speed = out.speed.max(v);
             out.accel = out.accel.max(a);
             if j > out.jerk {
                 out.jerk = j;
                 out.path_jerk_share = own.abs() / jerk.abs().max(1e-300);
+                out.speed_jerk_share = cubed.abs() / jerk.abs().max(1e-300);
             }
         }
         out
@@ -389,13 +399,15 @@ fn one_zone(path: &LinePath, limits: &LineLimits, entry: f64, exit: f64) -> Opti
     None
 }
 
-/// The shares of the worst joint jerk that is the path's own term (`q' u-dddot`) from which an
-/// excess widens the window rather than slows the profile down where it is: the first suits
-/// lines whose excess is mostly the window's, the second lines whose joints' jerk near the
-/// peak speed is much the speed's own terms (a window widened for those costs its width on the
-/// whole line), the third (never) lines where a few places need it and slowing those down is
-/// cheaper than a wider window everywhere. All are planned; the fastest is kept.
-const WIDEN_SHARES: [f64; 3] = [0.5, 0.9, f64::INFINITY];
+/// How an excess of the joints' jerk is met, each planned (with each of [`ACCEL_SHARES`]) and
+/// the fastest kept: the share of the worst joint jerk that is the path's own term
+/// (`q' u-dddot`) from which the window widens, and whether the rest is met by less
+/// acceleration where it is (keeping the speed) rather than by a lower speed there. The first
+/// suits lines whose excess is mostly the window's; the others lines where a few places need
+/// it and slowing those down is cheaper than a wider window (which costs its width on the
+/// whole line), near the peak speed (where much of the jerk is the speed's own terms) or where
+/// the path's acceleration and its changes are.
+const SLOWINGS: [(f64, bool); 3] = [(0.5, false), (f64::INFINITY, false), (f64::INFINITY, true)];
 
 /// The shares of each joint's acceleration limit the averaged profile is planned to, its
 /// window `a / j` narrowed with it: a short line, or one whose joints swing from speeding up to
@@ -409,6 +421,9 @@ const ACCEL_SHARES: [f64; 3] = [1.0, 0.8, 0.6];
 struct Candidate {
     /// An excess of the joints' jerk whose path share is at least this widens the window.
     widen: f64,
+    /// Whether the rest is met by less acceleration where it is (when the speed's own term
+    /// is less than [`SLOW_SPEED_SHARE`] of it), rather than by a lower speed.
+    slow_accel: bool,
     /// The share of each joint's acceleration planned to (the window its ramp at the jerk).
     accel: f64,
 }
@@ -416,11 +431,12 @@ struct Candidate {
 /// The first candidate: the full acceleration, the window widened at half the jerk's path
 /// share.
 const FIRST: Candidate = Candidate {
-    widen: WIDEN_SHARES[0],
+    widen: SLOWINGS[0].0,
+    slow_accel: SLOWINGS[0].1,
     accel: 1.0,
 };
 
-/// The fastest of the averaged profiles over [`WIDEN_SHARES`] and [`ACCEL_SHARES`] (only the
+/// The fastest of the averaged profiles over [`SLOWINGS`] and [`ACCEL_SHARES`] (only the
 /// full acceleration when the jerk is so high that the window is negligible).
 fn fastest_averaged(path: &LinePath, limits: &LineLimits, entry: f64, exit: f64) -> Averaged {
     let binds = limits.joints.iter().any(|l| l.a / l.j > 10.0 * MIN_WINDOW);
@@ -431,8 +447,12 @@ fn fastest_averaged(path: &LinePath, limits: &LineLimits, entry: f64, exit: f64)
     };
     let mut best = averaged(path, limits, entry, exit, FIRST);
     for &accel in accel_shares {
-        for &widen in &WIDEN_SHARES {
-            let candidate = Candidate { widen, accel };
+        for &(widen, slow_accel) in &SLOWINGS {
+            let candidate = Candidate {
+                widen,
+                slow_accel,
+                accel,
+            };
             if candidate == FIRST {
                 continue;
             }
@@ -448,7 +468,7 @@ fn fastest_averaged(path: &LinePath, limits: &LineLimits, entry: f64, exit: f64)
 /// The phase-plane profile averaged, checked and tightened until every joint keeps its limits,
 /// planned as `candidate` says: to a share of each joint's acceleration (its window the ramp
 /// of that acceleration at the joint's jerk), the window widened for an excess whose path
-/// share is at least its `widen`.
+/// share is at least its `widen`, the rest slowed down where it is.
 fn averaged(
     path: &LinePath,
     limits: &LineLimits,
@@ -477,6 +497,7 @@ fn averaged(
         .fold(MIN_WINDOW, f64::max);
     let mut shape = Shape {
         scale: vec![1.0; n + 1],
+        accel: vec![1.0; n + 1],
         ceiling: vec![f64::INFINITY; n + 1],
         tau,
     };
@@ -503,7 +524,7 @@ fn averaged(
                 let by = jerk_over.max(linear_over).min(WIDEN_STEP);
                 next.tau = next.tau.max(shape.tau * by * 1.002);
             } else if jerk_over > 1.0 {
-                jerk_slow.push((lo, hi, jerk_over.cbrt()));
+                jerk_slow.push((lo, hi, jerk_over, usage.speed_jerk_share));
             }
             if local > 1.0 {
                 for k in lo..=hi {
@@ -513,9 +534,15 @@ fn averaged(
             over |= local > 1.0 || jerk_over > 1.0 || linear_over > 1.0;
         }
         if next.tau <= shape.tau {
-            for (lo, hi, by) in jerk_slow {
+            for (lo, hi, by, speed_share) in jerk_slow {
                 for k in lo..=hi {
-                    next.scale[k] = next.scale[k].min(shape.scale[k] / (by * 1.002));
+                    if candidate.slow_accel && speed_share < SLOW_SPEED_SHARE {
+                        // Mostly the terms of the path's acceleration and jerk: less
+                        // acceleration there lowers both, keeping the speed.
+                        next.accel[k] = next.accel[k].min(shape.accel[k] / (by * 1.002));
+                    } else {
+                        next.scale[k] = next.scale[k].min(shape.scale[k] / (by.cbrt() * 1.002));
+                    }
                 }
             }
         }
@@ -542,11 +569,13 @@ fn averaged(
 }
 
 /// What the tightening has changed: per grid point of the path a scale of the joints' limits
-/// and a ceiling on `u-dot^2` (none set by the tightening: the plateaus at the speed's peaks and
+/// (as a slow-down in time would scale them), a further share of their acceleration, and a
+/// ceiling on `u-dot^2` (none set by the tightening: the plateaus at the speed's peaks and
 /// dips are made by [`build`] for the window it builds with), and the window.
 #[derive(Clone, Debug, PartialEq)]
 struct Shape {
     scale: Vec<f64>,
+    accel: Vec<f64>,
     ceiling: Vec<f64>,
     tau: f64,
 }
@@ -583,11 +612,11 @@ fn build(
         for k in ka..=kb {
             let u = (k as f64 / n as f64).clamp(from, to);
             let (dq, ddq, dddq) = path.rates_at(u);
-            let s = scale_at(u);
+            let (s, r) = (scale_at(u), at(&shape.accel, u));
             for i in 0..DOF {
                 cap = cap
                     .min(plane.v[i] * s / dq[i].abs())
-                    .min((plane.a[i] * s * s / ddq[i].abs()).sqrt())
+                    .min((plane.a[i] * s * s * r / ddq[i].abs()).sqrt())
                     .min((plane.j[i] * s * s * s / dddq[i].abs()).cbrt());
             }
         }
@@ -619,12 +648,25 @@ fn build(
             .collect();
         let place = |k: usize| ua + (ub - ua) * k as f64 / grid as f64;
         let scales: Vec<f64> = (0..=grid).map(|k| scale_at(place(k))).collect();
+        let accels: Vec<f64> = (0..=grid).map(|k| at(&shape.accel, place(k))).collect();
         let ceilings: Vec<f64> = (0..=grid).map(|k| at(ceiling, place(k))).collect();
-        let mut knots =
-            phase_plane::optimal((ua, ub), &rates, (&scales, &ceilings), plane, *entry, *exit);
+        let mut knots = phase_plane::optimal(
+            (ua, ub),
+            &rates,
+            (&scales, &accels, &ceilings),
+            plane,
+            *entry,
+            *exit,
+        );
         if let Some(plateaus) = plateau_ceilings(&knots, &ceilings, tau) {
-            knots =
-                phase_plane::optimal((ua, ub), &rates, (&scales, &plateaus), plane, *entry, *exit);
+            knots = phase_plane::optimal(
+                (ua, ub),
+                &rates,
+                (&scales, &accels, &plateaus),
+                plane,
+                *entry,
+                *exit,
+            );
         }
         let got_entry = knots.first().map_or(0.0, |k| k.x.max(0.0).sqrt());
         let got_exit = knots.last().map_or(0.0, |k| k.x.max(0.0).sqrt());
