@@ -18,7 +18,10 @@
 //!   widens the window where the ramps make the jerk too high, and slows the profile down
 //!   locally (its limits scaled at the grid points the window saw) where the average crosses
 //!   the curvature of the limit curve. What still exceeds after the last round is stretched
-//!   in time by the factor that brings it within.
+//!   in time by the factor that brings it within. It is planned at a few shares of the joints'
+//!   acceleration (the window narrowed with it) and a few ways of meeting the jerk
+//!   ([`SLOWINGS`]: a wider window, a lower speed or less acceleration where it is too high),
+//!   and the fastest is kept.
 
 use std::sync::Arc;
 
