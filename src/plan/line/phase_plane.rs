@@ -5,9 +5,10 @@
 //! At every grid point each joint `i` must keep `|q'_i| u-dot <= v_i` and
 //! `|q''_i x + q'_i u-ddot| <= a_i` (the constraint is checked at the start of each interval
 //! with the interval's acceleration, as TOPP-RA does), the tool its linear speed and
-//! acceleration, and `|q'''_i| u-dot^3` at most half the joint's jerk (the rest is left for the
-//! other terms of the joint jerk, see [`super::jerk`]). For a given `x` the feasible `u-ddot`
-//! is an interval; the largest `x` for which it is not empty is the maximum velocity curve.
+//! acceleration, and `|q'''_i| u-dot^3` at most a share of the joint's jerk (half: the rest is
+//! left for the other terms of the joint jerk, see [`super::jerk`]). For a given `x` the
+//! feasible `u-ddot` is an interval; the largest `x` for which it is not empty is the maximum
+//! velocity curve.
 //! A backward pass finds the largest `x` at each point from which the end can still be
 //! reached (the controllable set, an interval from 0 because the lower bound of `u-ddot` is
 //! convex in `x`), and a forward pass accelerates at the most the joints allow within it.
@@ -48,6 +49,9 @@ pub(super) struct PlaneLimits {
     pub(super) a: [f64; DOF],
     /// Joint jerks.
     pub(super) j: [f64; DOF],
+    /// The share of each joint's jerk that the speed's own term `q''' u-dot^3` may take (the
+    /// rest is left for the terms of the path's acceleration and jerk).
+    pub(super) speed_jerk: f64,
 }
 
 /// A grid point of the profile: where, how fast, and the acceleration to the next point.
@@ -126,12 +130,13 @@ impl Point<'_> {
 /// The time-optimal knots on the grid `u0 + k (u1 - u0) / n` (`rates` has `n + 1` entries),
 /// from `u-dot` at most `entry` to at most `exit`, with each point's joint limits scaled by its
 /// `scale` (speed by `s`, acceleration by `s^2`, jerk by `s^3`, as a local slow-down in time
-/// would) and `x` at most its `ceiling`. Returns the knots; the first and last `x` are the
+/// would), its joint accelerations further by its `accel` share, and `x` at most its
+/// `ceiling`. Returns the knots; the first and last `x` are the
 /// entry and exit actually used, which may be lower than asked.
 pub(super) fn optimal(
     (u0, u1): (f64, f64),
     rates: &[Rates],
-    (scale, ceiling): (&[f64], &[f64]),
+    (scale, accel, ceiling): (&[f64], &[f64], &[f64]),
     limits: &PlaneLimits,
     entry: f64,
     exit: f64,
@@ -140,19 +145,20 @@ pub(super) fn optimal(
     let step = (u1 - u0) / n as f64;
     let points: Vec<Point<'_>> = rates
         .iter()
-        .zip(scale.iter().zip(ceiling))
-        .map(|(r, (&s, &ceiling))| {
+        .zip(scale.iter().zip(accel).zip(ceiling))
+        .map(|(r, ((&s, &share), &ceiling))| {
             let mut jerk_speed = f64::INFINITY;
             for i in 0..DOF {
                 let d3 = r.dddq[i].abs();
                 if d3 > 0.0 {
-                    jerk_speed = jerk_speed.min((0.5 * limits.j[i] * s * s * s / d3).cbrt());
+                    jerk_speed =
+                        jerk_speed.min((limits.speed_jerk * limits.j[i] * s * s * s / d3).cbrt());
                 }
             }
             Point {
                 rates: r,
                 v: limits.v.map(|v| v * s),
-                a: limits.a.map(|a| a * s * s),
+                a: limits.a.map(|a| a * s * s * share),
                 speed: limits.speed,
                 accel: limits.accel,
                 jerk_speed,
@@ -210,6 +216,7 @@ mod tests {
             v: [2.0; DOF],
             a: [4.0; DOF],
             j: [f64::INFINITY; DOF],
+            speed_jerk: 0.5,
         }
     }
 
@@ -230,7 +237,7 @@ mod tests {
         let knots = optimal(
             (0.0, 1.0),
             &rates,
-            (&[1.0; 2001], &[f64::INFINITY; 2001]),
+            (&[1.0; 2001], &[1.0; 2001], &[f64::INFINITY; 2001]),
             &limits(),
             0.0,
             0.0,
@@ -262,7 +269,7 @@ mod tests {
         let knots = optimal(
             (0.0, 1.0),
             &rates,
-            (&[1.0; 101], &[f64::INFINITY; 101]),
+            (&[1.0; 101], &[1.0; 101], &[f64::INFINITY; 101]),
             &limits(),
             0.0,
             0.0,
