@@ -189,7 +189,14 @@ proptest! {
             let line_end = text[i..].find('\n').map_or(text.len(), |k| i + k);
             match kind {
                 0 => text.insert_str(i, token),
-                1 => text.replace_range(i..(i + 8).min(line_end).max(i), ""),
+                1 => {
+                    // Up to 8 bytes, cut back to a character's start ("−" is three).
+                    let mut end = (i + 8).min(line_end).max(i);
+                    while !text.is_char_boundary(end) {
+                        end -= 1;
+                    }
+                    text.replace_range(i..end, "");
+                }
                 2 => text.replace_range(i..line_end, token),
                 3 => {
                     let line_start = text[..i].rfind('\n').map_or(0, |k| k + 1);
