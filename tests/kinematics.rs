@@ -6,7 +6,7 @@ use armscript::geometry::{deg, pose_from_xyz_euler};
 use armscript::robot::{
     Branch, BranchMiss, Elbow, IkError, Joints, ReachFailure, Robot, Shoulder, Wrist,
 };
-use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3, Vector6};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -595,6 +595,40 @@ fn jacobian_derivative_matches_finite_differences() {
             (numeric - analytic).amax() < 1e-6 * scale,
             "q {q}: {}",
             (numeric - analytic).amax()
+        );
+    }
+}
+
+/// The fused rates a line sample uses agree with the matrix forms: `J-dot qd` without the
+/// matrix, and `q'`, `q''` from one factorization against nalgebra's LU.
+#[test]
+fn path_rates_match_the_matrix_forms() {
+    let robot = Robot::zju1();
+    let mut rng = ChaCha8Rng::seed_from_u64(15);
+    for _ in 0..500 {
+        let q = random_joints(&robot, &mut rng);
+        let qd = Joints::from_iterator((0..6).map(|_| rng.random_range(-1.5..1.5)));
+        let frames = robot.link_frames(&q);
+        let product = frames.jacobian_derivative(&qd) * qd;
+        let fused = frames.jacobian_derivative_times(&qd);
+        assert!(
+            (product - fused).amax() < 1e-9 * product.amax().max(1.0),
+            "q {q}"
+        );
+        let twist = Vector6::from_iterator((0..6).map(|_| rng.random_range(-100.0..100.0)));
+        let lu = frames.jacobian().lu();
+        let (Some(dq), Some((fused_dq, fused_ddq))) = (lu.solve(&twist), frames.path_rates(&twist))
+        else {
+            continue;
+        };
+        let ddq = lu
+            .solve(&-(frames.jacobian_derivative(&dq) * dq))
+            .unwrap_or_default();
+        let scale = dq.amax().max(1.0);
+        assert!((dq - fused_dq).amax() < 1e-9 * scale, "q {q}");
+        assert!(
+            (ddq - fused_ddq).amax() < 1e-8 * ddq.amax().max(1.0),
+            "q {q}: {ddq} {fused_ddq}"
         );
     }
 }

@@ -21,7 +21,7 @@ use crate::lang::mission::{InstructionKind, Mission};
 use crate::plan::line::LineProfile;
 use crate::plan::spline::JointState;
 use crate::plan::trajectory::{Motion, Trajectory};
-use crate::robot::{Joints, Robot, Singularities};
+use crate::robot::{Joints, LinkFrames, Robot, Singularities};
 use crate::state::ArmState;
 use crate::world::World;
 
@@ -136,7 +136,7 @@ pub fn verify(
             return report;
         }
         let mut samples = Samples::new(seg, &allowance);
-        for (t, state) in samples.by_ref() {
+        for (t, state, on_line) in samples.by_ref() {
             report.samples += 1;
             let time = seg.start + t;
             limits(
@@ -171,11 +171,11 @@ pub fn verify(
                     state,
                 });
             }
-            if let Motion::Line(line) = &seg.motion {
+            if let (Motion::Line(line), Some((u, frames))) = (&seg.motion, &on_line) {
                 line_sample(
                     robot,
                     line,
-                    t,
+                    (*u, frames),
                     time,
                     &state.q,
                     &mut report,
@@ -268,20 +268,19 @@ fn too_much_work(mission: &Mission, instruction: usize) -> Diagnostic {
     )
 }
 
-/// Checks one `moveL` sample against its ideal pose and branch.
+/// Checks one `moveL` sample, at `u` along the line with the arm's link frames `frames` at
+/// joints `q`, against its ideal pose and branch.
 fn line_sample(
     robot: &Robot,
     line: &LineProfile,
-    t: f64,
+    (u, frames): (f64, &LinkFrames),
     time: f64,
     q: &Joints,
     report: &mut Report,
     worst: &mut Option<(f64, String, f64)>,
 ) {
-    let (u, _, _) = line.progress(t);
     let path = line.path();
     let ideal = path.pose_at(u);
-    let frames = path.robot().link_frames(q);
     let actual = frames.tool;
     let deviation = (actual.translation.vector - ideal.translation.vector).norm();
     let rel = ideal.rotation.inverse() * actual.rotation;
@@ -298,7 +297,7 @@ fn line_sample(
             )
         });
     }
-    let (branch, singular) = robot.branch_of_frames(q, &frames);
+    let (branch, singular) = robot.branch_of_frames(q, frames);
     if !path
         .branch()
         .compatible(Singularities::default(), branch, singular)

@@ -13,7 +13,7 @@ use super::SAMPLE_PERIOD;
 use crate::lang::mission::DEFAULT_JOINT_JERK_DEG;
 use crate::plan::spline::JointState;
 use crate::plan::trajectory::{Motion, Segment};
-use crate::robot::{DOF, Robot};
+use crate::robot::{DOF, LinkFrames, Robot};
 
 /// The share of one sample period's change at the limits that a longer step may see.
 const SHARE: f64 = 0.1;
@@ -117,21 +117,34 @@ impl<'s> Samples<'s> {
     }
 }
 
-impl Iterator for Samples<'_> {
-    /// Time into the segment, s, and the joint state there.
-    type Item = (f64, JointState);
+/// A sample's joint state, and on a line the place along it and the link frames (which the
+/// line's rates were computed from, and its pose check uses).
+pub(super) fn sample(segment: &Segment, t: f64) -> (JointState, Option<(f64, LinkFrames)>) {
+    match &segment.motion {
+        Motion::Line(line) => {
+            let s = line.sample_with_frames(t.clamp(0.0, segment.duration));
+            (s.state, Some((s.u, s.frames)))
+        }
+        _ => (segment.sample(t), None),
+    }
+}
 
-    fn next(&mut self) -> Option<(f64, JointState)> {
+impl Iterator for Samples<'_> {
+    /// Time into the segment, s, the joint state there, and on a line the place along it and
+    /// the link frames.
+    type Item = (f64, JointState, Option<(f64, LinkFrames)>);
+
+    fn next(&mut self) -> Option<Self::Item> {
         if self.done {
             return None;
         }
         let duration = self.segment.duration;
         let Some((t0, last)) = &self.last else {
-            let first = self.segment.sample(0.0);
+            let (first, line) = sample(self.segment, 0.0);
             self.taken += 1;
             self.done = duration <= 0.0;
             self.last = Some((0.0, first));
-            return Some((0.0, first));
+            return Some((0.0, first, line));
         };
         let t0 = *t0;
         let mut step = if matches!(self.segment.motion, Motion::Hold(_)) {
@@ -139,14 +152,14 @@ impl Iterator for Samples<'_> {
         } else {
             self.allowance.predicted(last).min(self.step)
         };
-        let (t, state, used) = loop {
+        let (t, state, line, used) = loop {
             let t = (t0 + step).min(duration);
-            let state = self.segment.sample(t);
+            let (state, line) = sample(self.segment, t);
             self.taken += 1;
             let hold = matches!(self.segment.motion, Motion::Hold(_));
             let used = self.allowance.usage(last, &state);
             if hold || step <= SAMPLE_PERIOD || used <= 1.0 {
-                break (t, state, used);
+                break (t, state, line, used);
             }
             // The changes grow at least linearly with the step: aim below the allowance.
             step = (step * 0.8 / used).min(step / 2.0).max(SAMPLE_PERIOD);
@@ -156,7 +169,7 @@ impl Iterator for Samples<'_> {
         self.step = (step * 0.8 / used.max(0.4)).clamp(SAMPLE_PERIOD, MAX_STEP);
         self.done = t >= duration;
         self.last = Some((t, state));
-        Some((t, state))
+        Some((t, state, line))
     }
 }
 
@@ -201,7 +214,7 @@ mod tests {
         let allowance = Allowance::new(&robot);
         let slow = motion(10.0, 3600.0);
         let mut samples = Samples::new(&slow, &allowance);
-        let times: Vec<f64> = samples.by_ref().map(|(t, _)| t).collect();
+        let times: Vec<f64> = samples.by_ref().map(|(t, _, _)| t).collect();
         assert_eq!(times.first(), Some(&0.0));
         assert_eq!(times.last(), Some(&slow.duration));
         // A millisecond grid would take 3.6 million.
@@ -212,7 +225,7 @@ mod tests {
         let samples: Vec<_> = Samples::new(&fast, &allowance).collect();
         let mut busy = 0;
         for pair in samples.windows(2) {
-            let ((ta, a), (tb, _)) = (&pair[0], &pair[1]);
+            let ((ta, a, _), (tb, _, _)) = (&pair[0], &pair[1]);
             let rate = (a.qd[0].abs() / robot.limits()[0].max_velocity)
                 .max(a.qdd[0].abs() / robot.limits()[0].max_acceleration);
             if rate >= SHARE {
@@ -231,7 +244,7 @@ mod tests {
             let seg = motion(degrees, seconds);
             let samples: Vec<_> = Samples::new(&seg, &allowance).collect();
             for pair in samples.windows(2) {
-                let ((ta, a), (tb, b)) = (&pair[0], &pair[1]);
+                let ((ta, a, _), (tb, b, _)) = (&pair[0], &pair[1]);
                 assert!(tb > ta);
                 assert!(
                     tb - ta <= SAMPLE_PERIOD + 1e-12 || allowance.admits(a, b),
@@ -255,7 +268,7 @@ mod tests {
             event: None,
         };
         let times: Vec<f64> = Samples::new(&hold, &Allowance::new(&robot))
-            .map(|(t, _)| t)
+            .map(|(t, _, _)| t)
             .collect();
         assert_eq!(times, vec![0.0, 86_400.0]);
     }

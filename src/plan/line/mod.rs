@@ -14,5 +14,5 @@ pub mod path;
 pub mod phase_plane;
 pub mod timing;
 
-pub use path::{Along, LINE_SINGULAR, LineError, LinePath};
+pub use path::{Along, LINE_SINGULAR, LineError, LinePath, LineSample};
 pub use timing::{LineLimits, LineProfile};

@@ -12,7 +12,7 @@ use nalgebra::{Translation3, UnitQuaternion, Vector3, Vector6};
 
 use crate::geometry::{Pose, wrap_to_pi};
 use crate::plan::spline::JointState;
-use crate::robot::{Branch, DOF, IkError, Joints, Robot, Singularity};
+use crate::robot::{Branch, DOF, IkError, Joints, LinkFrames, Robot, Singularity};
 
 /// Grid spacing along the line: one point per mm and per degree of rotation.
 const GRID_PER_MM: f64 = 1.0;
@@ -67,6 +67,17 @@ pub enum LineError {
         /// The singularity nearest the place.
         near: Singularity,
     },
+}
+
+/// The joint state at one place along a line, with what the dense check needs besides.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LineSample {
+    /// The joints and their rates.
+    pub state: JointState,
+    /// The place along the line, `u` in `[0, 1]`.
+    pub u: f64,
+    /// The link frames at `state.q`, with the line's tool.
+    pub frames: LinkFrames,
 }
 
 /// Joint state, first and second derivative along `u` at one grid point.
@@ -224,11 +235,7 @@ impl LinePath {
 
     /// `q'` and `q''` at joint state `q`.
     fn rates(&self, q: &Joints) -> Option<(Joints, Joints)> {
-        let frames = self.robot.link_frames(q);
-        let lu = frames.jacobian().lu();
-        let dq = lu.solve(&self.twist)?;
-        let ddq = lu.solve(&-(frames.jacobian_derivative(&dq) * dq))?;
-        Some((dq, ddq))
+        self.robot.link_frames(q).path_rates(&self.twist)
     }
 
     /// The grid points, `u` evenly spaced from 0 to 1.
@@ -264,17 +271,30 @@ impl LinePath {
     /// itself; the jerk `q' u-dddot + 3 q'' u-dot u-ddot + q''' u-dot^3` with `q'''` from the
     /// grid.
     pub fn state_at(&self, u: f64, ud: f64, udd: f64, uddd: f64) -> JointState {
+        self.sample_at(u, ud, udd, uddd).state
+    }
+
+    /// [`LinePath::state_at`], with the link frames of the joints found (which its rates were
+    /// computed from), for checks that look at the pose too.
+    pub fn sample_at(&self, u: f64, ud: f64, udd: f64, uddd: f64) -> LineSample {
         let (hint, dq_grid, ddq_grid, dddq) = self.interpolated(u);
         let q = self
             .robot
             .ik_on_branch(&self.pose_at(u), self.branch, &hint)
             .map_or(hint, |s| s.joints);
-        let (dq, ddq) = self.rates(&q).unwrap_or((dq_grid, ddq_grid));
-        JointState {
-            q,
-            qd: dq * ud,
-            qdd: ddq * (ud * ud) + dq * udd,
-            qddd: dq * uddd + ddq * (3.0 * ud * udd) + dddq * (ud * ud * ud),
+        let frames = self.robot.link_frames(&q);
+        let (dq, ddq) = frames
+            .path_rates(&self.twist)
+            .unwrap_or((dq_grid, ddq_grid));
+        LineSample {
+            state: JointState {
+                q,
+                qd: dq * ud,
+                qdd: ddq * (ud * ud) + dq * udd,
+                qddd: dq * uddd + ddq * (3.0 * ud * udd) + dddq * (ud * ud * ud),
+            },
+            u,
+            frames,
         }
     }
 

@@ -23,7 +23,7 @@
 use std::sync::Arc;
 
 use super::jerk::{Averaged, Progress};
-use super::path::LinePath;
+use super::path::{LinePath, LineSample};
 use super::phase_plane::{self, Knot, PlaneLimits, Rates};
 use crate::plan::scurve::{ProfileLimits, SCurve};
 use crate::plan::spline::JointState;
@@ -272,6 +272,25 @@ impl LineProfile {
         }
         let p = self.progress_with_jerk(t);
         self.path.state_at(p.u, p.ud, p.udd, p.uddd)
+    }
+
+    /// [`LineProfile::sample`], with the place along the line and the link frames there.
+    pub fn sample_with_frames(&self, t: f64) -> LineSample {
+        let p = self.progress_with_jerk(t);
+        if matches!(self.timing, Timing::Still) {
+            let q = self.path.grid()[0].q;
+            return LineSample {
+                state: JointState {
+                    q,
+                    qd: Joints::zeros(),
+                    qdd: Joints::zeros(),
+                    qddd: Joints::zeros(),
+                },
+                u: p.u,
+                frames: self.path.robot().link_frames(&q),
+            };
+        }
+        self.path.sample_at(p.u, p.ud, p.udd, p.uddd)
     }
 }
 
