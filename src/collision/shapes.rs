@@ -192,15 +192,122 @@ impl Placed {
                 - radius
                 - r;
         }
+        let capsule_and_box = match (&self.geometry, &other.geometry) {
+            (Geometry::Capsule { a, b, radius }, Geometry::Cuboid { frame, half, .. })
+            | (Geometry::Cuboid { frame, half, .. }, Geometry::Capsule { a, b, radius }) => {
+                Some((a, b, *radius, frame, half))
+            }
+            _ => None,
+        };
+        if let Some((a, b, radius, frame, half)) = capsule_and_box {
+            let a = frame.inverse_transform_point(&Point3::from(*a)).coords;
+            let b = frame.inverse_transform_point(&Point3::from(*b)).coords;
+            // Apart from the box, or overlapping it less than its radius: the capsule's signed
+            // distance is its segment's distance less the radius, exactly (the penetration of
+            // a segment swept by a ball is the ball's radius less the segment's distance).
+            // A segment into the box itself (or within rounding of it) is left to parry3d's
+            // penetration depth.
+            if let Some(d) = segment_box_distance(&a, &b, half).filter(|&d| d > 1e-6) {
+                return d - radius;
+            }
+        }
         let (p1, s1) = self.parry();
         let (p2, s2) = other.parry();
         signed_distance(&p1, s1.as_ref(), &p2, s2.as_ref())
     }
 }
 
+/// The distance from the segment `a`-`b` to the box of half extents `half` centred on the
+/// origin along the axes (`None` if not finite): the squared distance to the box is, along the
+/// segment, a convex piecewise quadratic whose pieces change where a coordinate crosses a face
+/// plane, so its least value is the least over those (at most seven) pieces of each piece's
+/// vertex clamped into it.
+fn segment_box_distance(a: &Vector3<f64>, b: &Vector3<f64>, half: &Vector3<f64>) -> Option<f64> {
+    let d = b - a;
+    let outside = |t: f64| {
+        let p = a + d * t;
+        (0..3)
+            .map(|i| (p[i].abs() - half[i]).max(0.0).powi(2))
+            .sum::<f64>()
+    };
+    let mut cuts = [0.0; 8];
+    cuts[0] = 0.0;
+    let mut n = 1;
+    for i in 0..3 {
+        if d[i] != 0.0 {
+            for face in [-half[i], half[i]] {
+                let t = (face - a[i]) / d[i];
+                if t > 0.0 && t < 1.0 {
+                    cuts[n] = t;
+                    n += 1;
+                }
+            }
+        }
+    }
+    cuts[n] = 1.0;
+    n += 1;
+    let cuts = &mut cuts[..n];
+    cuts.sort_unstable_by(f64::total_cmp);
+    let mut best = outside(0.0).min(outside(1.0));
+    for w in cuts.windows(2) {
+        let (lo, hi) = (w[0], w[1]);
+        if hi <= lo {
+            continue;
+        }
+        // On this piece each coordinate is below, within or above the box throughout: its
+        // excess is `alpha + beta t` (or 0), and the squared distance `sum (alpha + beta t)^2`.
+        let mid = a + d * f64::midpoint(lo, hi);
+        let (mut aa, mut ab) = (0.0, 0.0);
+        for i in 0..3 {
+            let (alpha, beta) = if mid[i] > half[i] {
+                (a[i] - half[i], d[i])
+            } else if mid[i] < -half[i] {
+                (-half[i] - a[i], -d[i])
+            } else {
+                continue;
+            };
+            aa += beta * beta;
+            ab += alpha * beta;
+        }
+        if aa > 0.0 {
+            best = best.min(outside((-ab / aa).clamp(lo, hi)));
+        }
+    }
+    let distance = best.sqrt();
+    distance.is_finite().then_some(distance)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_segment_box_distance_is_the_least_along_the_segment() {
+        let mut seed = 3_u64;
+        let mut next = move || {
+            seed = seed
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 100.0 - 50.0
+        };
+        for _ in 0..500 {
+            let a = Vector3::new(next(), next(), next());
+            let b = Vector3::new(next(), next(), next());
+            let half = Vector3::new(next().abs() / 2.0, next().abs() / 2.0, next().abs() / 2.0);
+            let Some(d) = segment_box_distance(&a, &b, &half) else {
+                panic!("not finite");
+            };
+            // Dense samples never come nearer, and the nearest comes within their spacing.
+            let sampled = (0..=10_000)
+                .map(|k| {
+                    let p = a + (b - a) * (f64::from(k) / 10_000.0);
+                    (p.abs() - half).sup(&Vector3::zeros()).norm()
+                })
+                .fold(f64::INFINITY, f64::min);
+            assert!(d <= sampled + 1e-9, "{d} > {sampled}");
+            assert!(d >= sampled - (b - a).norm() / 10_000.0, "{d} << {sampled}");
+        }
+    }
 
     #[test]
     fn bounds_never_exceed_the_true_signed_distance() {
@@ -233,6 +340,17 @@ mod tests {
                 },
             );
             let exact = a.distance_to(&b);
+            // The closed form for a capsule apart from a box (or in it less than its radius)
+            // agrees with parry3d's general query, whose distance (GJK's, between two points
+            // it found on the shapes) is never below the true one, and is within its tolerance.
+            let (p1, s1) = a.parry();
+            let (p2, s2) = b.parry();
+            let general = signed_distance(&p1, s1.as_ref(), &p2, s2.as_ref());
+            assert!(
+                (exact - general).abs() < 1e-5 && (exact <= general + 1e-9 || exact <= 0.0),
+                "closed form {exact}, parry3d {general}"
+            );
+            assert!((b.distance_to(&a) - exact).abs() < 1e-12);
             let bound = a.bounds.gap(&b.bounds);
             assert!(bound <= exact + 1e-9, "bound {bound} > distance {exact}");
             if exact < 0.0 {
