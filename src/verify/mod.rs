@@ -4,7 +4,9 @@
 //! 1. Every segment is sampled every [`SAMPLE_PERIOD`] and at its ends (a hold at its ends
 //!    only): each joint's position, velocity and acceleration against the arm's own limits, and
 //!    their continuity (no jump where segments meet, no velocity change between samples faster
-//!    than the acceleration limit allows); the worst finding per statement is reported, with
+//!    than the acceleration limit allows), and the mean jerk of each joint between two samples
+//!    against the motion's `jerk joint` setting (within [`JERK_SLACK`]; across a join, the
+//!    higher of the two motions' settings); the worst finding per statement is reported, with
 //!    the time. Every `moveL` sample is checked against its ideal pose (deviation and
 //!    orientation error) and its IK branch.
 //! 2. Collisions are probed by conservative advancement (`collisions.rs`): after a probe finds
@@ -57,6 +59,13 @@ pub const LINE_ORIENTATION_DEG: f64 = 0.01;
 /// Ratios above 1 by less than this are rounding, not an excess.
 const RATIO_SLACK: f64 = 1e-6;
 
+/// How far above a motion's jerk setting the mean joint jerk between two samples may go, as a
+/// share of the setting. A joint move keeps its setting exactly; a line's timing bounds its
+/// joints' jerk by the third derivative of the joints on the path's grid, while its samples
+/// are IK at the pose itself, whose acceleration differs from the grid's by the grid's error
+/// (the planner's own tests allow 2% on lines).
+pub const JERK_SLACK: f64 = 0.02;
+
 /// Peak joint velocity and acceleration of one segment, as fractions of the arm's limits.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Peaks {
@@ -90,6 +99,9 @@ pub struct Report {
     pub peak_velocity_ratio: f64,
     /// Highest acceleration ratio anywhere.
     pub peak_acceleration_ratio: f64,
+    /// Highest ratio of a joint's mean jerk between two samples to the jerk setting of the
+    /// motions they belong to.
+    pub peak_jerk_ratio: f64,
     /// The nearest approach (none when the scene has nothing to approach).
     pub min_clearance: Option<Clearance>,
     /// Largest deviation of a line sample from its ideal pose, mm.
@@ -121,6 +133,8 @@ pub fn verify(
     };
     let mut worst_limit: Worst = vec![None; n];
     let mut worst_line: Worst = vec![None; n];
+    let mut worst_jerk: Worst = vec![None; n];
+    let jerk_settings = jerk_settings(mission);
     let mut speeds = vec![Joints::zeros(); trajectory.segments.len()];
     let mut accelerations = vec![Joints::zeros(); trajectory.segments.len()];
     // The last sample of a motion, across segment joins (events between motions are skipped).
@@ -148,21 +162,22 @@ pub fn verify(
                 &mut worst_limit[seg.instruction],
                 time,
             );
-            for (peak, qd) in speeds[k].iter_mut().zip(state.qd.iter()) {
-                *peak = peak.max(qd.abs());
-            }
-            for (peak, qdd) in accelerations[k].iter_mut().zip(state.qdd.iter()) {
-                *peak = peak.max(qdd.abs());
-            }
+            speeds[k] = speeds[k].zip_map(&state.qd, |peak, qd| peak.max(qd.abs()));
+            accelerations[k] = accelerations[k].zip_map(&state.qdd, |peak, a| peak.max(a.abs()));
             if seg.duration > 0.0 {
-                let step = previous.as_ref().map(|p| p.step_to(k, seg.start, t));
-                if let Some(jump) = step.and_then(|(dt, last)| jump(robot, dt, last, &state)) {
-                    note(
+                if let Some(p) = &previous {
+                    // Across a join of two motions the interval is in both: either's setting.
+                    let before = trajectory.segments[p.segment].instruction;
+                    let setting = jerk_settings[seg.instruction].max(jerk_settings[before]);
+                    let ratio = continuity(
+                        robot,
+                        p.step_to(k, seg.start, t),
+                        &state,
+                        (setting, time),
                         &mut worst_limit[seg.instruction],
-                        f64::INFINITY,
-                        time,
-                        || jump,
+                        &mut worst_jerk[seg.instruction],
                     );
+                    report.peak_jerk_ratio = report.peak_jerk_ratio.max(ratio);
                 }
                 previous = Some(Previous {
                     segment: k,
@@ -203,6 +218,7 @@ pub fn verify(
             .max(report.peaks[k].acceleration);
     }
     report_worst(mission, worst_limit, worst_line, &mut report);
+    report_jerk(mission, worst_jerk, &mut report);
     collisions(
         trajectory,
         mission,
@@ -243,6 +259,26 @@ fn report_worst(mission: &Mission, worst_limit: Worst, worst_line: Worst, report
                 format!("{message} at t = {time:.3} s"),
                 "along this line".to_string(),
                 "move the line away from singularities and joint limits, or use `moveJ`"
+                    .to_string(),
+            ));
+        }
+    }
+}
+
+/// The worst jerk excess of each instruction: a planner fault, with the settings that avoid it.
+fn report_jerk(mission: &Mission, worst_jerk: Worst, report: &mut Report) {
+    for (i, worst) in worst_jerk.into_iter().enumerate() {
+        if let Some((_, message, time)) = worst {
+            report.diagnostics.push(at(
+                mission,
+                i,
+                Code::Planner,
+                format!("{message} at t = {time:.3} s"),
+                "within this motion".to_string(),
+                "this is a planner fault the check caught, not a fault of the script: please \
+                 report the script; until it is fixed, a lower speed or acceleration for this \
+                 motion (`speed joint`, `accel joint`, or on a line `speed linear`, \
+                 `accel linear`) or a higher `jerk joint` setting avoids it"
                     .to_string(),
             ));
         }
@@ -347,6 +383,82 @@ fn largest_joint_jerk(mission: &Mission) -> f64 {
             _ => None,
         })
         .fold(0.0, f64::max)
+}
+
+/// The checks between a sample and the one `dt` before it (`step`): a jump (into
+/// `worst_limit`) and the mean jerk against `setting` (rad/s^3, into `worst_jerk`), noted at
+/// `time`; returns the highest ratio of a mean jerk to the setting.
+fn continuity(
+    robot: &Robot,
+    (dt, last): (f64, &JointState),
+    state: &JointState,
+    (setting, time): (f64, f64),
+    worst_limit: &mut Option<(f64, String, f64)>,
+    worst_jerk: &mut Option<(f64, String, f64)>,
+) -> f64 {
+    if let Some(jump) = jump(robot, dt, last, state) {
+        note(worst_limit, f64::INFINITY, time, || jump);
+    }
+    mean_jerk(dt, last, state, setting, time, worst_jerk)
+}
+
+/// Each instruction's joint jerk setting, rad/s^3 (0 for what is not a motion).
+fn jerk_settings(mission: &Mission) -> Vec<f64> {
+    mission
+        .instructions
+        .iter()
+        .map(|i| match &i.kind {
+            InstructionKind::Move(mv) => mv.limits.joint_jerk,
+            _ => 0.0,
+        })
+        .collect()
+}
+
+/// Checks the mean jerk of each joint between a sample and the one `dt` before it,
+/// `(qdd - qdd_last) / dt`, against `setting` (rad/s^3) with [`JERK_SLACK`]: a mean never
+/// exceeds the largest value, so a mean above the setting is a jerk above it. The worst excess
+/// is noted at `time`; returns the highest ratio to the setting (0 where segments meet, whose
+/// accelerations [`jump`] compares).
+fn mean_jerk(
+    dt: f64,
+    last: &JointState,
+    state: &JointState,
+    setting: f64,
+    time: f64,
+    worst: &mut Option<(f64, String, f64)>,
+) -> f64 {
+    if dt <= 1e-12 {
+        return 0.0;
+    }
+    let mut highest = 0.0_f64;
+    for j in 0..state.qdd.len() {
+        let change = (state.qdd[j] - last.qdd[j]).abs();
+        // A change within rounding of the accelerations is no jerk, however short the step.
+        if change <= 1e-9 {
+            continue;
+        }
+        let jerk = change / dt;
+        let ratio = if setting > 0.0 {
+            jerk / setting
+        } else {
+            f64::INFINITY
+        };
+        highest = highest.max(ratio);
+        if ratio > 1.0 + JERK_SLACK {
+            note(worst, ratio, time, || {
+                format!(
+                    "joint {}'s jerk reaches {} deg/s^3 between samples {} ms apart, {}% over \
+                     the motion's `jerk joint` setting of {} deg/s^3",
+                    j + 1,
+                    short(rad_to_deg(jerk)),
+                    short(dt * 1e3),
+                    short((ratio - 1.0) * 100.0),
+                    short(rad_to_deg(setting))
+                )
+            });
+        }
+    }
+    highest
 }
 
 /// A jump in velocity or acceleration between a sample and the one `dt` before: where two
@@ -528,6 +640,87 @@ mod tests {
             start_tool: Isometry3::identity(),
         };
         (loaded.mission, trajectory)
+    }
+
+    /// A joint move of joint 1 by 10 deg on an S-curve with joint jerk `jerk_deg` (deg/s^3),
+    /// under speed and acceleration limits, for a mission whose `jerk joint` setting is
+    /// `setting_deg`.
+    fn move_with_jerk(jerk_deg: f64, setting_deg: f64) -> (Mission, Trajectory) {
+        use crate::plan::scurve::{ProfileLimits, SCurve};
+        let robot = Robot::zju1();
+        let text = format!("jerk joint {setting_deg}deg/s^3\nmoveJ j(10, 0, 0, 0, 0, 0)\n");
+        let loaded = load_source(Path::new("t.arm"), &text, &MemoryLoader::new(), &robot);
+        let delta = 10.0_f64.to_radians();
+        let limits = ProfileLimits {
+            v: 1.0 / delta,
+            a: 5.0 / delta,
+            j: jerk_deg.to_radians() / delta,
+        };
+        let profile = SCurve::rest_to_rest(1.0, &limits);
+        let mut delta_joints = Joints::zeros();
+        delta_joints[0] = delta;
+        let trajectory = Trajectory {
+            segments: vec![Segment {
+                start: 0.0,
+                duration: profile.duration(),
+                instruction: 0,
+                kind: SegmentKind::MoveJ,
+                motion: Motion::Synchronized {
+                    from: Joints::zeros(),
+                    delta: delta_joints,
+                    profile: Box::new(profile),
+                },
+                tool: Isometry3::identity(),
+                event: None,
+            }],
+            events: Vec::new(),
+            start: Joints::zeros(),
+            start_suction: false,
+            start_tool: Isometry3::identity(),
+        };
+        (loaded.mission, trajectory)
+    }
+
+    #[test]
+    fn a_jerk_over_the_setting_is_caught() {
+        let robot = Robot::zju1();
+        // Within the setting, to the rounding of the profile: no finding.
+        let (mission, within) = move_with_jerk(2500.0, 2500.0);
+        let start = ArmState::new(&mission.scene, Joints::zeros());
+        let report = verify(&within, &mission, &robot, &start);
+        assert!(report.diagnostics.is_empty(), "{:?}", report.diagnostics);
+        assert!(
+            (report.peak_jerk_ratio - 1.0).abs() < 1e-6,
+            "{}",
+            report.peak_jerk_ratio
+        );
+        // Ten times the setting, speed and acceleration still within the arm's limits.
+        let (mission, spiking) = move_with_jerk(25_000.0, 2500.0);
+        let report = verify(&spiking, &mission, &robot, &start);
+        let found: Vec<_> = report.diagnostics.iter().collect();
+        assert_eq!(found.len(), 1, "{found:?}");
+        assert_eq!(found[0].code, Code::Planner);
+        assert!(
+            found[0]
+                .message
+                .contains("joint 1's jerk reaches 25000 deg/s^3")
+                && found[0].message.contains("900% over")
+                && found[0].message.contains("setting of 2500 deg/s^3"),
+            "{}",
+            found[0].message
+        );
+        assert!(
+            found[0]
+                .help
+                .as_deref()
+                .is_some_and(|h| h.contains("`jerk joint`")),
+            "{:?}",
+            found[0].help
+        );
+        // The same motion under a setting that allows it: no finding.
+        let (mission, allowed) = move_with_jerk(25_000.0, 30_000.0);
+        let report = verify(&allowed, &mission, &robot, &start);
+        assert!(report.diagnostics.is_empty(), "{:?}", report.diagnostics);
     }
 
     #[test]
