@@ -5,7 +5,9 @@
 //! in the other: its own forward kinematics (from the robot model's DH table), its own signed
 //! distances (segments, boxes and the base cylinder, by support functions and separating axes
 //! rather than parry3d), its own sampling (every millisecond, and at 20 kHz wherever anything is
-//! within 5 mm of its allowance). What it shares with the checker is data: the robot model's
+//! within 5 mm of its allowance, or within twice the farthest any point can move in that
+//! millisecond, by its own bound on point speeds). It covers `tests/good`, `scripts/` and
+//! `examples/`. What it shares with the checker is data: the robot model's
 //! shapes and pairs, the planned trajectory, and the world's pick-up and set-down rules.
 //!
 //! The allowances are the weaker promise: how deep each pair may overlap at all (0 for parts
@@ -35,7 +37,8 @@ impl Loader for Fs {
 const REST: f64 = 0.5;
 /// Allowance of the cup pressed onto a block, mm.
 const PRESS: f64 = 5.0;
-/// Below this margin to an allowance (mm), the next millisecond is sampled at 20 kHz.
+/// Below this margin to an allowance (mm), the next millisecond is sampled at 20 kHz (or
+/// below twice the travel of a point in it, when that is more).
 const CLOSE: f64 = 5.0;
 /// Beyond this distance (mm) a pair is far: its exact distance does not matter.
 const FAR: f64 = 20.0;
@@ -249,6 +252,16 @@ fn signed_distance(one: &Shape, other: &Shape) -> f64 {
     best_gap
 }
 
+/// How far from joint `j`'s axis any part beyond it can be, mm: the links' lengths and
+/// offsets after it, the tool offset, a block of diagonal `block` and the widest radius.
+fn levers(robot: &Robot, tool: &Isometry3<f64>, block: f64) -> [f64; DOF] {
+    let dh = robot.dh();
+    let model = robot.collision();
+    let widest = (model.links.iter().map(|l| l.radius)).fold(model.tool_radius, f64::max);
+    let extra = tool.translation.vector.norm() + block + widest;
+    std::array::from_fn(|j| dh[j..].iter().map(|l| l.a.abs() + l.d.abs()).sum::<f64>() + extra)
+}
+
 /// The radius of a sphere round a shape's centre that holds it.
 fn reach(s: &Shape) -> f64 {
     match s {
@@ -412,9 +425,22 @@ fn scan(path: &Path, accepted: bool) -> Excess {
     let table = scene.table.map(|(z, _)| z);
     let mut world = start.world.clone();
     let mut found = Excess::default();
+    let block = (scene.blocks.iter())
+        .map(|b| b.size.norm())
+        .fold(0.0, f64::max);
     for seg in &trajectory.segments {
-        let mut at = |t: f64, world: &mut World, dense: bool| -> f64 {
-            let q = seg.sample(t).q;
+        let levers = levers(&robot, &seg.tool, block);
+        // How far any point can move in a millisecond from a sample with joint speeds `qd`
+        // (each joint's speed growing at most at the arm's acceleration limit meanwhile).
+        let travel = |qd: &Joints| -> f64 {
+            (0..DOF)
+                .map(|j| (qd[j].abs() + robot.limits()[j].max_acceleration * 1e-3) * levers[j])
+                .sum::<f64>()
+                * 1e-3
+        };
+        let mut at = |t: f64, world: &mut World, dense: bool| -> (f64, f64) {
+            let state = seg.sample(t);
+            let q = state.q;
             world.carry(&frames(&robot, &q)[DOF]);
             let (m, overlap, pair) = margin(&robot, &q, &seg.tool, world, &fixed, table);
             if m < 0.0 {
@@ -427,17 +453,20 @@ fn scan(path: &Path, accepted: bool) -> Excess {
                     found.lasting += 5e-5;
                 }
             }
-            m
+            (m, travel(&state.qd))
         };
+        // Close: within 5 mm of an allowance, or within what two parts closing on each other
+        // can cover in the millisecond.
+        let near = |(m, travel): (f64, f64)| m < CLOSE.max(2.0 * travel);
         let mut t = 0.0;
-        let mut close = at(t, &mut world, false) < CLOSE;
+        let mut close = near(at(t, &mut world, false));
         if let Motion::Hold(_) = seg.motion {
             // Still: what holds at its start holds throughout (a wait may last days).
             t = seg.duration;
         }
         while t < seg.duration {
             let next = (t + 1e-3).min(seg.duration);
-            let far = at(next, &mut world, false) >= CLOSE;
+            let far = !near(at(next, &mut world, false));
             if close || !far {
                 // 20 kHz through this millisecond.
                 let mut u = t + 5e-5;
@@ -514,10 +543,13 @@ fn the_reference_distances_agree_with_simple_cases() {
     assert!((signed_distance(&turned, &unit) + 1.0).abs() < 1e-6);
 }
 
+/// Every sound script of `tests/good`, and every script and example: about 8 s in all in a
+/// release build on the 2-core VM (the lab task 0.4 s, `scripts/palletize.arm` 1.8 s,
+/// `tests/good/pyramid.arm` 2.9 s), so all of them are covered.
 #[test]
 fn every_accepted_mission_keeps_every_pair_within_its_allowance() {
     let mut failures = Vec::new();
-    let paths = scripts(&["tests/good"]);
+    let paths = scripts(&["tests/good", "scripts", "examples"]);
     assert!(paths.len() >= 6, "{paths:?}");
     for path in paths {
         // Scene and library files run nothing.
