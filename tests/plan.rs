@@ -963,10 +963,11 @@ fn random_missions_are_mostly_plannable() {
 }
 
 /// A known planner gap the dense check's jerk check (issue 11) found: a short `moveL` timed
-/// by its linear settings and flown into from a joint move can exceed the joint jerk setting
-/// in its first millisecond (random missions showed 17% and 31% over, at the line's start).
-/// The check reports it as the planner fault it is; until the line timing bounds its joints'
-/// jerk at a fly entry, these tests accept that one finding, on a line, and nothing else.
+/// by its linear settings next to a fly join can exceed the joint jerk setting near its end
+/// (random missions showed 2.4% to 31% over): the line timing's check takes `q'''` as constant
+/// over a grid interval (docs/planning.md). The dense check reports it as the planner fault it
+/// is; until the line timing bounds `q'''` within an interval, these tests accept that one
+/// finding, on a line, and nothing else.
 fn known_line_jerk_gap(loaded: &Loaded, d: &armscript::diagnostic::Diagnostic) -> bool {
     let on_a_line = loaded.mission.instructions.iter().any(|i| {
         i.span == d.primary.span
