@@ -879,11 +879,10 @@ proptest! {
         let text = mission_text(&robot, seed);
         let (loaded, outcome) = plan_text(&text);
         // Whatever is wrong with a random mission, it is the script's fault, never a plan
-        // that breaks the arm's limits (but for the known gap of `known_line_jerk_gap`).
+        // that breaks the arm's limits (its jerk setting included).
         for d in &outcome.diagnostics {
             prop_assert!(
-                d.code != armscript::diagnostic::Code::Planner
-                    || known_line_jerk_gap(&loaded, d),
+                d.code != armscript::diagnostic::Code::Planner,
                 "{text}\n{}: {}", d.code, d.message
             );
         }
@@ -931,14 +930,11 @@ fn random_missions_are_mostly_plannable() {
     let mut planned_count = 0;
     for seed in 0..200 {
         let text = mission_text(&robot, seed);
-        let (loaded, outcome) = plan_text(&text);
+        let (_, outcome) = plan_text(&text);
         if outcome.ok() {
             planned_count += 1;
         }
         for d in outcome.diagnostics.iter().filter(|d| d.is_error()) {
-            if known_line_jerk_gap(&loaded, d) {
-                continue;
-            }
             assert!(
                 [
                     Code::Reach,
@@ -960,20 +956,6 @@ fn random_missions_are_mostly_plannable() {
         planned_count >= 80,
         "only {planned_count} of 200 random missions plan"
     );
-}
-
-/// A known planner gap the dense check's jerk check (issue 11) found: a short `moveL` timed
-/// by its linear settings next to a fly join can exceed the joint jerk setting near its end
-/// (random missions showed 2.4% to 31% over): the line timing's check takes `q'''` as constant
-/// over a grid interval (docs/planning.md). The dense check reports it as the planner fault it
-/// is; until the line timing bounds `q'''` within an interval, these tests accept that one
-/// finding, on a line, and nothing else.
-fn known_line_jerk_gap(loaded: &Loaded, d: &armscript::diagnostic::Diagnostic) -> bool {
-    let on_a_line = loaded.mission.instructions.iter().any(|i| {
-        i.span == d.primary.span
-            && matches!(&i.kind, InstructionKind::Move(mv) if mv.kind == MoveKind::Linear)
-    });
-    d.code == Code::Planner && d.message.contains("'s jerk reaches") && on_a_line
 }
 
 /// The worst joint jerk of the `moveL` segments as a ratio to `jerk` (rad/s^3), from the

@@ -18,6 +18,8 @@ use crate::robot::{Branch, DOF, IkError, Joints, LinkFrames, Robot, Singularity}
 const GRID_PER_MM: f64 = 1.0;
 const GRID_PER_DEG: f64 = 1.0;
 const MIN_GRID: usize = 16;
+/// The step of the differences [`LinePath`] takes `q'''` from, as a share of a grid interval.
+const THIRD_DERIVATIVE_STEP: f64 = 0.05;
 const MAX_GRID: usize = 4000;
 
 /// Below this singularity measure (smallest scaled singular value) the line is taken to cross a
@@ -89,6 +91,10 @@ pub(super) struct GridPoint {
     pub(super) dq: Joints,
     /// `q''`.
     pub(super) ddq: Joints,
+    /// `q'''`, from `q''` at places a small fraction of an interval to either side (so the
+    /// third derivative where it is, not an interval's mean: it can change by a tenth within
+    /// one).
+    pub(super) dddq: Joints,
 }
 
 /// The geometric line, analysed.
@@ -184,10 +190,53 @@ impl LinePath {
                 at,
                 which: path.robot.nearest_singularity(&q),
             })?;
-            path.grid.push(GridPoint { q, dq, ddq });
+            path.grid.push(GridPoint {
+                q,
+                dq,
+                ddq,
+                dddq: Joints::zeros(),
+            });
             previous = q;
         }
+        path.third_derivatives(steps);
         Ok(path)
+    }
+
+    /// Fills in every grid point's `q'''`: a central difference of `q''` over
+    /// [`THIRD_DERIVATIVE_STEP`] of an interval (one-sided at the ends, second order), or the
+    /// difference of the neighbouring grid points where IK or the rates fail there.
+    fn third_derivatives(&mut self, steps: usize) {
+        let h = THIRD_DERIVATIVE_STEP / steps as f64;
+        let n = self.grid.len() - 1;
+        let ddq_at = |path: &LinePath, u: f64, near: &Joints| -> Option<Joints> {
+            let q = path
+                .robot
+                .ik_on_branch(&path.pose_at(u), path.branch, near)
+                .ok()?
+                .joints;
+            path.rates(&q).map(|(_, ddq)| ddq)
+        };
+        for k in 0..=n {
+            let u = k as f64 / steps as f64;
+            let near = self.grid[k].q;
+            let here = self.grid[k].ddq;
+            let exact = if k == 0 {
+                ddq_at(self, u + h, &near)
+                    .zip(ddq_at(self, u + 2.0 * h, &near))
+                    .map(|(a, b)| (a * 4.0 - here * 3.0 - b) / (2.0 * h))
+            } else if k == n {
+                ddq_at(self, u - h, &near)
+                    .zip(ddq_at(self, u - 2.0 * h, &near))
+                    .map(|(a, b)| (here * 3.0 - a * 4.0 + b) / (2.0 * h))
+            } else {
+                ddq_at(self, u + h, &near)
+                    .zip(ddq_at(self, u - h, &near))
+                    .map(|(a, b)| (a - b) / (2.0 * h))
+            };
+            let (lo, hi) = (k.saturating_sub(1), (k + 1).min(n));
+            let mean = (self.grid[hi].ddq - self.grid[lo].ddq) * (steps as f64 / (hi - lo) as f64);
+            self.grid[k].dddq = exact.unwrap_or(mean);
+        }
     }
 
     /// Path length, mm.
@@ -263,7 +312,7 @@ impl LinePath {
             nearest,
             a.dq.lerp(&b.dq, f),
             a.ddq.lerp(&b.ddq, f),
-            (b.ddq - a.ddq) * n as f64,
+            a.dddq.lerp(&b.dddq, f),
         )
     }
 

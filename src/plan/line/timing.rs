@@ -119,6 +119,8 @@ struct Usage {
     /// The share of the worst jerk that is the speed's own term (`q''' u-dot^3`), which only a
     /// lower speed lowers.
     speed_jerk_share: f64,
+    /// Every joint's acceleration, rad/s^2 (signed): for the mean jerk between two samples.
+    qdd: Joints,
 }
 
 impl Usage {
@@ -128,7 +130,8 @@ impl Usage {
         let mut out = Usage::default();
         for (i, l) in limits.joints.iter().enumerate() {
             let v = (dq[i] * p.ud).abs() / l.v;
-            let a = (ddq[i] * p.ud * p.ud + dq[i] * p.udd).abs() / l.a;
+            out.qdd[i] = ddq[i] * p.ud * p.ud + dq[i] * p.udd;
+            let a = out.qdd[i].abs() / l.a;
             let own = dq[i] * p.uddd;
             let cubed = dddq[i] * p.ud * p.ud * p.ud;
             let jerk = own + 3.0 * ddq[i] * p.ud * p.udd + cubed;
@@ -142,6 +145,19 @@ impl Usage {
             }
         }
         out
+    }
+
+    /// The highest mean jerk of a joint from `before`, `dt` seconds earlier, to this sample, as
+    /// a share of its limit: the jerk between samples, which a narrow change of acceleration
+    /// between them can raise above both samples' own (and a mean never exceeds the largest
+    /// value, so this never finds what is not there).
+    fn mean_jerk(&self, before: &Usage, dt: f64, limits: &LineLimits) -> f64 {
+        if dt <= 0.0 {
+            return 0.0;
+        }
+        (0..DOF)
+            .map(|i| (self.qdd[i] - before.qdd[i]).abs() / dt / limits.joints[i].j)
+            .fold(0.0, f64::max)
     }
 
     /// The factor the motion would have to be slowed down by (in time) for this sample to be
@@ -358,7 +374,8 @@ fn within_everywhere(path: &LinePath, limits: &LineLimits, caps: &ProfileLimits)
     let n = path.grid().len() - 1;
     let (v, a, j) = (caps.v, caps.a, caps.j);
     path.grid().windows(2).all(|pair| {
-        let dddq = (pair[1].ddq - pair[0].ddq) * n as f64;
+        let mean = (pair[1].ddq - pair[0].ddq) * n as f64;
+        let dddq = mean.abs().sup(&pair[0].dddq.abs()).sup(&pair[1].dddq.abs());
         pair.iter().all(|p| {
             limits.joints.iter().enumerate().all(|(i, l)| {
                 let (d, dd, ddd) = (p.dq[i].abs(), p.ddq[i].abs(), dddq[i].abs());
@@ -531,10 +548,13 @@ fn averaged(
         // Slowing down for the jerk's own terms waits while the window widens: a wider window
         // changes the profile everywhere.
         let mut jerk_slow = Vec::new();
+        let mut before: Option<(f64, Usage)> = None;
         for t in check_times(profile.duration()) {
             let p = profile.at(t);
             let usage = Usage::at(path, limits, &p);
-            let jerk_over = usage.jerk / USE_JERK / (1.0 + SLACK);
+            let mean = before.map_or(0.0, |(t0, u0)| usage.mean_jerk(&u0, t - t0, limits));
+            before = Some((t, usage));
+            let jerk_over = usage.jerk.max(mean) / USE_JERK / (1.0 + SLACK);
             let linear_over = p.uddd.abs() / linear_jerk / (1.0 + SLACK);
             let local = (usage.speed / USE).max((usage.accel / USE).sqrt()) / (1.0 + SLACK);
             let (a, b) = profile.span_at(t);
@@ -576,11 +596,16 @@ fn averaged(
         profile = build(path, &plane, &shape, &mut v0, &mut v1);
     }
     // What still exceeds: slowed down in time as a whole.
+    let mut before: Option<(f64, Usage)> = None;
     let factor = check_times(profile.duration())
         .map(|t| {
             let p = profile.at(t);
-            Usage::at(path, limits, &p)
+            let usage = Usage::at(path, limits, &p);
+            let mean = before.map_or(0.0, |(t0, u0)| usage.mean_jerk(&u0, t - t0, limits));
+            before = Some((t, usage));
+            usage
                 .stretch()
+                .max((mean / USE_JERK).cbrt())
                 .max((p.uddd.abs() / linear_jerk).cbrt())
         })
         .fold(1.0, f64::max);
