@@ -8,10 +8,10 @@ use std::sync::Arc;
 
 use super::Planner;
 use super::chain::{ChainMotion, Part};
+use super::joint_state::Boundary;
 use super::limits::{DURATION_TOLERANCE, line_limits};
 use super::line::LineProfile;
 use super::messages;
-use super::spline::Boundary;
 use crate::robot::DOF;
 
 impl Planner<'_> {

@@ -28,11 +28,11 @@ mod chain;
 pub mod fly;
 mod joins;
 mod joint_run;
+pub mod joint_state;
 mod limits;
 pub mod line;
 mod messages;
 pub mod scurve;
-pub mod spline;
 pub mod trajectory;
 
 use nalgebra::Isometry3;

@@ -8,9 +8,9 @@ use std::sync::Arc;
 use nalgebra::Isometry3;
 
 use super::fly::PieceRun;
+use super::joint_state::JointState;
 use super::line::LineProfile;
 use super::scurve::SCurve;
-use super::spline::{JointState, Spline};
 use crate::robot::Joints;
 
 /// What a segment comes from, for tables and tools.
@@ -55,13 +55,6 @@ pub enum Motion {
         delta: Joints,
         /// The normalized profile.
         profile: Box<SCurve>,
-    },
-    /// A window `[offset, offset + duration]` of a spline (which may span several segments).
-    Spline {
-        /// The spline.
-        spline: Arc<Spline>,
-        /// Spline time at the segment's start.
-        offset: f64,
     },
     /// A straight tool line.
     Line(Arc<LineProfile>),
@@ -119,7 +112,6 @@ impl Segment {
                     qddd: delta * s.j,
                 }
             }
-            Motion::Spline { spline, offset } => spline.sample(offset + t),
             Motion::Pieces { run, offset } => run.sample(offset + t),
             Motion::Line(line) => line.sample(t),
         }

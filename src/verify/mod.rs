@@ -20,8 +20,8 @@ use crate::diagnostic::short;
 use crate::diagnostic::{Code, Diagnostic, Diagnostics};
 use crate::geometry::rad_to_deg;
 use crate::lang::mission::{InstructionKind, Mission};
+use crate::plan::joint_state::JointState;
 use crate::plan::line::LineProfile;
-use crate::plan::spline::JointState;
 use crate::plan::trajectory::{Motion, Trajectory};
 use crate::robot::{Joints, LinkFrames, Robot, Singularities};
 use crate::state::ArmState;
@@ -589,27 +589,31 @@ fn at(
 #[cfg(test)]
 mod tests {
     use std::path::Path;
-    use std::sync::Arc;
 
     use nalgebra::Isometry3;
 
     use super::*;
     use crate::lang::{MemoryLoader, load_source};
-    use crate::plan::spline::{Boundary, Spline};
     use crate::plan::trajectory::{Segment, SegmentKind};
 
-    /// A wait of `wait` seconds, then a joint move starting with `velocity` (rad/s, joint 1):
-    /// a jump unless 0.
+    /// A wait of `wait` seconds, then a joint move of joint 1 by 10 deg starting with
+    /// `velocity` (rad/s): a jump unless 0.
     fn wait_then_move(wait: f64, velocity: f64) -> (Mission, Trajectory) {
+        use crate::plan::scurve::{ProfileLimits, SCurve};
         let robot = Robot::zju1();
         let text = "wait 1s\nmoveJ j(10, 0, 0, 0, 0, 0)\n";
         let loaded = load_source(Path::new("t.arm"), text, &MemoryLoader::new(), &robot);
-        let end = Joints::from([10.0_f64.to_radians(), 0.0, 0.0, 0.0, 0.0, 0.0]);
-        let start = Boundary {
-            velocity: Joints::from([velocity, 0.0, 0.0, 0.0, 0.0, 0.0]),
-            acceleration: Joints::zeros(),
+        let delta = 10.0_f64.to_radians();
+        // Well inside joint 1's limits and the default jerk, in units of the move.
+        let limits = ProfileLimits {
+            v: 1.0 / delta,
+            a: 5.0 / delta,
+            j: 2000.0_f64.to_radians() / delta,
         };
-        let spline = Spline::through(&[Joints::zeros(), end], &[1.0], &start, &Boundary::rest());
+        let profile = SCurve::plan(1.0, velocity / delta, 0.0, &limits).expect("a profile");
+        let duration = profile.duration();
+        let mut delta_joints = Joints::zeros();
+        delta_joints[0] = delta;
         let trajectory = Trajectory {
             segments: vec![
                 Segment {
@@ -623,12 +627,13 @@ mod tests {
                 },
                 Segment {
                     start: wait,
-                    duration: 1.0,
+                    duration,
                     instruction: 1,
                     kind: SegmentKind::MoveJ,
-                    motion: Motion::Spline {
-                        spline: Arc::new(spline),
-                        offset: 0.0,
+                    motion: Motion::Synchronized {
+                        from: Joints::zeros(),
+                        delta: delta_joints,
+                        profile: Box::new(profile),
                     },
                     tool: Isometry3::identity(),
                     event: None,

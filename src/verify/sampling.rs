@@ -11,7 +11,7 @@
 
 use super::SAMPLE_PERIOD;
 use crate::lang::mission::DEFAULT_JOINT_JERK_DEG;
-use crate::plan::spline::JointState;
+use crate::plan::joint_state::JointState;
 use crate::plan::trajectory::{Motion, Segment};
 use crate::robot::{DOF, LinkFrames, Robot};
 

@@ -30,8 +30,8 @@ pub use run::PieceRun;
 
 use pass_velocities::RunProblem;
 
+use super::joint_state::Boundary;
 use super::scurve::ProfileLimits;
-use super::spline::Boundary;
 use crate::robot::{DOF, Joints, Robot};
 
 /// The ends of a run: at rest, or a line's joint velocity and acceleration.

@@ -16,9 +16,9 @@
 
 use super::one_joint::OneJoint;
 use super::piece::{Piece, one_joint};
+use crate::plan::joint_state::Boundary;
 use crate::plan::limits::PASS_OVERSHOOT;
 use crate::plan::scurve::{ProfileLimits, State};
-use crate::plan::spline::Boundary;
 use crate::robot::{DOF, Joints};
 
 /// Halvings of the search step (1/2 to 1/256 of each velocity's range).

@@ -2,7 +2,7 @@
 //! joints passing every point together.
 
 use super::profile::JointProfile;
-use crate::plan::spline::JointState;
+use crate::plan::joint_state::JointState;
 use crate::robot::{DOF, Joints};
 
 /// One timed piece.
@@ -144,8 +144,8 @@ impl PieceRun {
 #[cfg(test)]
 mod tests {
     use super::super::{RunEnds, plan_run};
+    use crate::plan::joint_state::Boundary;
     use crate::plan::scurve::ProfileLimits;
-    use crate::plan::spline::Boundary;
     use crate::robot::{DOF, Joints, Robot};
 
     const L: ProfileLimits = ProfileLimits {

@@ -11,7 +11,7 @@
 use nalgebra::{Translation3, UnitQuaternion, Vector3, Vector6};
 
 use crate::geometry::{Pose, wrap_to_pi};
-use crate::plan::spline::JointState;
+use crate::plan::joint_state::JointState;
 use crate::robot::{Branch, DOF, IkError, Joints, LinkFrames, Robot, Singularity};
 
 /// Grid spacing along the line: one point per mm and per degree of rotation.

@@ -28,8 +28,8 @@ use std::sync::Arc;
 use super::jerk::{Averaged, Progress};
 use super::path::{LinePath, LineSample};
 use super::phase_plane::{self, Knot, PlaneLimits, Rates};
+use crate::plan::joint_state::JointState;
 use crate::plan::scurve::{ProfileLimits, SCurve};
-use crate::plan::spline::JointState;
 use crate::robot::{DOF, Joints};
 
 /// The share of each joint speed and acceleration limit the sampled check allows: the rest
