@@ -20,6 +20,9 @@ const GRID_PER_DEG: f64 = 1.0;
 const MIN_GRID: usize = 16;
 /// The step of the differences [`LinePath`] takes `q'''` from, as a share of a grid interval.
 const THIRD_DERIVATIVE_STEP: f64 = 0.05;
+/// A change of the grid's `q'''` between two intervals, as a share of the largest on the line
+/// (any joint), up to which `q'''` is taken as linear there (no IK between grid points).
+const SMOOTH_THIRD: f64 = 0.02;
 const MAX_GRID: usize = 4000;
 
 /// Below this singularity measure (smallest scaled singular value) the line is taken to cross a
@@ -202,41 +205,72 @@ impl LinePath {
         Ok(path)
     }
 
-    /// Fills in every grid point's `q'''`: a central difference of `q''` over
+    /// Fills in every grid point's `q'''`. Where the differences of the grid's `q''` over the
+    /// intervals beside the point change by at most [`SMOOTH_THIRD`] of the line's largest
+    /// (so `q'''` is near linear there), from those differences, interpolated to the point
+    /// (extrapolated at the ends); elsewhere, a central difference of `q''` over
     /// [`THIRD_DERIVATIVE_STEP`] of an interval (one-sided at the ends, second order), or the
-    /// difference of the neighbouring grid points where IK or the rates fail there.
+    /// interpolated differences where IK or the rates fail there.
     fn third_derivatives(&mut self, steps: usize) {
+        let n = self.grid.len() - 1;
+        let means: Vec<Joints> = self
+            .grid
+            .windows(2)
+            .map(|w| (w[1].ddq - w[0].ddq) * steps as f64)
+            .collect();
+        if n < 2 {
+            for p in &mut self.grid {
+                p.dddq = means[0];
+            }
+            return;
+        }
+        // Every joint has the same jerk setting: an error small against the line's largest
+        // `q'''` is small for any joint.
+        let peak = means.iter().map(Joints::amax).fold(0.0, f64::max);
+        for k in 0..=n {
+            // The two intervals the point's value is read from, and where the point is from
+            // the first one's midpoint, in intervals.
+            let (i, x) = match k {
+                0 => (0, -0.5),
+                _ if k == n => (n - 2, 1.5),
+                _ => (k - 1, 0.5),
+            };
+            let (m0, m1) = (means[i], means[i + 1]);
+            let estimate = m0 + (m1 - m0) * x;
+            let smooth = (0..DOF).all(|j| (m1[j] - m0[j]).abs() <= SMOOTH_THIRD * peak);
+            self.grid[k].dddq = if smooth {
+                estimate
+            } else {
+                self.third_derivative_at(k, steps).unwrap_or(estimate)
+            };
+        }
+    }
+
+    /// `q'''` at grid point `k` from `q''` a [`THIRD_DERIVATIVE_STEP`] of an interval to either
+    /// side (both on one side at the ends), `None` where IK or the rates fail there.
+    fn third_derivative_at(&self, k: usize, steps: usize) -> Option<Joints> {
         let h = THIRD_DERIVATIVE_STEP / steps as f64;
         let n = self.grid.len() - 1;
-        let ddq_at = |path: &LinePath, u: f64, near: &Joints| -> Option<Joints> {
-            let q = path
+        let u = k as f64 / steps as f64;
+        let near = self.grid[k].q;
+        let here = self.grid[k].ddq;
+        let ddq_at = |u: f64| -> Option<Joints> {
+            let q = self
                 .robot
-                .ik_on_branch(&path.pose_at(u), path.branch, near)
+                .ik_on_branch(&self.pose_at(u), self.branch, &near)
                 .ok()?
                 .joints;
-            path.rates(&q).map(|(_, ddq)| ddq)
+            self.rates(&q).map(|(_, ddq)| ddq)
         };
-        for k in 0..=n {
-            let u = k as f64 / steps as f64;
-            let near = self.grid[k].q;
-            let here = self.grid[k].ddq;
-            let exact = if k == 0 {
-                ddq_at(self, u + h, &near)
-                    .zip(ddq_at(self, u + 2.0 * h, &near))
-                    .map(|(a, b)| (a * 4.0 - here * 3.0 - b) / (2.0 * h))
-            } else if k == n {
-                ddq_at(self, u - h, &near)
-                    .zip(ddq_at(self, u - 2.0 * h, &near))
-                    .map(|(a, b)| (here * 3.0 - a * 4.0 + b) / (2.0 * h))
-            } else {
-                ddq_at(self, u + h, &near)
-                    .zip(ddq_at(self, u - h, &near))
-                    .map(|(a, b)| (a - b) / (2.0 * h))
-            };
-            let (lo, hi) = (k.saturating_sub(1), (k + 1).min(n));
-            let mean = (self.grid[hi].ddq - self.grid[lo].ddq) * (steps as f64 / (hi - lo) as f64);
-            self.grid[k].dddq = exact.unwrap_or(mean);
-        }
+        Some(if k == 0 {
+            let (a, b) = (ddq_at(u + h)?, ddq_at(u + 2.0 * h)?);
+            (a * 4.0 - here * 3.0 - b) / (2.0 * h)
+        } else if k == n {
+            let (a, b) = (ddq_at(u - h)?, ddq_at(u - 2.0 * h)?);
+            (here * 3.0 - a * 4.0 + b) / (2.0 * h)
+        } else {
+            (ddq_at(u + h)? - ddq_at(u - h)?) / (2.0 * h)
+        })
     }
 
     /// Path length, mm.
