@@ -94,7 +94,8 @@ impl Advisor {
         self.left -= 1;
         let mut wanted = Wanted {
             from: *from,
-            floor: self.floor,
+            // The tool point on the table is the cup pressed on it: a little above.
+            floor: self.floor.map(|z| z + FLOOR_CLEARANCE_MM),
             facing,
         };
         let Some(nearest) = robot.nearest_reachable(pose, &wanted) else {

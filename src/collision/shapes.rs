@@ -43,7 +43,7 @@ pub(super) enum Geometry {
     /// A box: a block.
     Cuboid {
         pose: PPose,
-        /// The same pose, and the half extents, for our own tests.
+        /// The same pose, and the half extents, for the closed-form distance to a capsule.
         frame: Isometry3<f64>,
         half: Vector3<f64>,
         cuboid: Cuboid,

@@ -232,7 +232,8 @@ struct Lu6 {
 }
 
 impl Lu6 {
-    /// Factors `a`: `None` when it is singular (a zero pivot) or not finite.
+    /// Factors `a`: `None` when it is singular (a zero or NaN pivot); a non-finite entry
+    /// elsewhere spreads into the solutions.
     fn new(a: &Matrix6<f64>) -> Option<Lu6> {
         let mut lu: [[f64; DOF]; DOF] = std::array::from_fn(|r| std::array::from_fn(|c| a[(r, c)]));
         let mut perm: [usize; DOF] = std::array::from_fn(|i| i);
