@@ -594,12 +594,43 @@ mod tests {
 
     use super::*;
     use crate::lang::{MemoryLoader, load_source};
+    use crate::plan::scurve::{ProfileLimits, SCurve};
     use crate::plan::trajectory::{Segment, SegmentKind};
+
+    /// A segment moving joint 1 by 10 deg on `profile` (normalized), from `start`, for
+    /// instruction `instruction`.
+    fn joint1_move(start: f64, instruction: usize, profile: Box<SCurve>) -> Segment {
+        let mut delta = Joints::zeros();
+        delta[0] = 10.0_f64.to_radians();
+        Segment {
+            start,
+            duration: profile.duration(),
+            instruction,
+            kind: SegmentKind::MoveJ,
+            motion: Motion::Synchronized {
+                from: Joints::zeros(),
+                delta,
+                profile,
+            },
+            tool: Isometry3::identity(),
+            event: None,
+        }
+    }
+
+    /// A trajectory of `segments` from the zero position, without events.
+    fn trajectory_of(segments: Vec<Segment>) -> Trajectory {
+        Trajectory {
+            segments,
+            events: Vec::new(),
+            start: Joints::zeros(),
+            start_suction: false,
+            start_tool: Isometry3::identity(),
+        }
+    }
 
     /// A wait of `wait` seconds, then a joint move of joint 1 by 10 deg starting with
     /// `velocity` (rad/s): a jump unless 0.
     fn wait_then_move(wait: f64, velocity: f64) -> (Mission, Trajectory) {
-        use crate::plan::scurve::{ProfileLimits, SCurve};
         let robot = Robot::zju1();
         let text = "wait 1s\nmoveJ j(10, 0, 0, 0, 0, 0)\n";
         let loaded = load_source(Path::new("t.arm"), text, &MemoryLoader::new(), &robot);
@@ -611,39 +642,16 @@ mod tests {
             j: 2000.0_f64.to_radians() / delta,
         };
         let profile = SCurve::plan(1.0, velocity / delta, 0.0, &limits).expect("a profile");
-        let duration = profile.duration();
-        let mut delta_joints = Joints::zeros();
-        delta_joints[0] = delta;
-        let trajectory = Trajectory {
-            segments: vec![
-                Segment {
-                    start: 0.0,
-                    duration: wait,
-                    instruction: 0,
-                    kind: SegmentKind::Wait,
-                    motion: Motion::Hold(Joints::zeros()),
-                    tool: Isometry3::identity(),
-                    event: None,
-                },
-                Segment {
-                    start: wait,
-                    duration,
-                    instruction: 1,
-                    kind: SegmentKind::MoveJ,
-                    motion: Motion::Synchronized {
-                        from: Joints::zeros(),
-                        delta: delta_joints,
-                        profile: Box::new(profile),
-                    },
-                    tool: Isometry3::identity(),
-                    event: None,
-                },
-            ],
-            events: Vec::new(),
-            start: Joints::zeros(),
-            start_suction: false,
-            start_tool: Isometry3::identity(),
+        let hold = Segment {
+            start: 0.0,
+            duration: wait,
+            instruction: 0,
+            kind: SegmentKind::Wait,
+            motion: Motion::Hold(Joints::zeros()),
+            tool: Isometry3::identity(),
+            event: None,
         };
+        let trajectory = trajectory_of(vec![hold, joint1_move(wait, 1, Box::new(profile))]);
         (loaded.mission, trajectory)
     }
 
@@ -651,7 +659,6 @@ mod tests {
     /// under speed and acceleration limits, for a mission whose `jerk joint` setting is
     /// `setting_deg`.
     fn move_with_jerk(jerk_deg: f64, setting_deg: f64) -> (Mission, Trajectory) {
-        use crate::plan::scurve::{ProfileLimits, SCurve};
         let robot = Robot::zju1();
         let text = format!("jerk joint {setting_deg}deg/s^3\nmoveJ j(10, 0, 0, 0, 0, 0)\n");
         let loaded = load_source(Path::new("t.arm"), &text, &MemoryLoader::new(), &robot);
@@ -662,28 +669,10 @@ mod tests {
             j: jerk_deg.to_radians() / delta,
         };
         let profile = SCurve::rest_to_rest(1.0, &limits);
-        let mut delta_joints = Joints::zeros();
-        delta_joints[0] = delta;
-        let trajectory = Trajectory {
-            segments: vec![Segment {
-                start: 0.0,
-                duration: profile.duration(),
-                instruction: 0,
-                kind: SegmentKind::MoveJ,
-                motion: Motion::Synchronized {
-                    from: Joints::zeros(),
-                    delta: delta_joints,
-                    profile: Box::new(profile),
-                },
-                tool: Isometry3::identity(),
-                event: None,
-            }],
-            events: Vec::new(),
-            start: Joints::zeros(),
-            start_suction: false,
-            start_tool: Isometry3::identity(),
-        };
-        (loaded.mission, trajectory)
+        (
+            loaded.mission,
+            trajectory_of(vec![joint1_move(0.0, 0, Box::new(profile))]),
+        )
     }
 
     #[test]
