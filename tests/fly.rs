@@ -143,6 +143,23 @@ fn worst_discontinuity(trajectory: &Trajectory, robot: &Robot) -> ([f64; 3], f64
     (jumps, step)
 }
 
+/// Every sample of `trajectory` within every limit (jerk included), no jump where segments
+/// meet, and no step between samples beyond what the limits allow; `text` names the script.
+fn assert_smooth_within_limits(trajectory: &Trajectory, robot: &Robot, text: &str) {
+    let (ratio, excess) = worst_over_limits(trajectory, robot, |_| true);
+    assert!(ratio <= 1.0 + 1e-9, "{text}: at {ratio} of a limit");
+    assert!(
+        excess <= LIMIT_TOLERANCE,
+        "{text}: {excess} rad past a limit"
+    );
+    let (jumps, step) = worst_discontinuity(trajectory, robot);
+    assert!(
+        jumps[0] < 1e-9 && jumps[1] < 1e-9 && jumps[2] < 1e-7,
+        "{text}: jumps {jumps:?}"
+    );
+    assert!(step <= 1.0 + 1e-6, "{text}: a step {step} x the limits");
+}
+
 /// How far each joint goes past the box between a segment's two points, over the overshoot
 /// allowed there: `PASS_OVERSHOOT` times its largest move over the segment and the ones beside.
 fn worst_overshoot(trajectory: &Trajectory, points: &[Joints]) -> f64 {
@@ -191,18 +208,7 @@ fn random_fly_chains_are_never_slower_than_stopping_and_keep_every_limit() {
         if fly.duration() < stop.duration() * 0.99 {
             faster += 1;
         }
-        let (ratio, excess) = worst_over_limits(&fly, &robot, |_| true);
-        assert!(ratio <= 1.0 + 1e-9, "{text}: at {ratio} of a limit");
-        assert!(
-            excess <= LIMIT_TOLERANCE,
-            "{text}: {excess} rad past a limit"
-        );
-        let (jumps, step) = worst_discontinuity(&fly, &robot);
-        assert!(
-            jumps[0] < 1e-9 && jumps[1] < 1e-9 && jumps[2] < 1e-7,
-            "{text}: jumps {jumps:?}"
-        );
-        assert!(step <= 1.0 + 1e-6, "{text}: a step {step} x the limits");
+        assert_smooth_within_limits(&fly, &robot, &text);
         // Exactly through every point, moving on through the ones between.
         let targets: Vec<Joints> = points.iter().map(radians).collect();
         let segments = &moves(&fly)[1..];
@@ -479,18 +485,7 @@ fn random_runs_with_in_d_take_exactly_d_and_keep_every_limit() {
                 );
             }
         }
-        let (ratio, excess) = worst_over_limits(&trajectory, &robot, |_| true);
-        assert!(ratio <= 1.0 + 1e-9, "{text}: at {ratio} of a limit");
-        assert!(
-            excess <= LIMIT_TOLERANCE,
-            "{text}: {excess} rad past a limit"
-        );
-        let (jumps, step) = worst_discontinuity(&trajectory, &robot);
-        assert!(
-            jumps[0] < 1e-9 && jumps[1] < 1e-9 && jumps[2] < 1e-7,
-            "{text}: jumps {jumps:?}"
-        );
-        assert!(step <= 1.0 + 1e-6, "{text}: a step {step} x the limits");
+        assert_smooth_within_limits(&trajectory, &robot, &text);
         // Exactly through every point, via points included, and within the overshoot bound.
         let Motion::Pieces { run, .. } = &segments[0].motion else {
             panic!("{text}: the run is timed in pieces");

@@ -217,8 +217,7 @@ pub fn verify(
             .peak_acceleration_ratio
             .max(report.peaks[k].acceleration);
     }
-    report_worst(mission, worst_limit, worst_line, &mut report);
-    report_jerk(mission, worst_jerk, &mut report);
+    report_worst(mission, worst_limit, worst_jerk, worst_line, &mut report);
     collisions(
         trajectory,
         mission,
@@ -234,53 +233,49 @@ pub fn verify(
     report
 }
 
-/// The worst limit excess (a planner fault) and the worst line error of each instruction.
-fn report_worst(mission: &Mission, worst_limit: Worst, worst_line: Worst, report: &mut Report) {
-    for (i, worst) in worst_limit.into_iter().enumerate() {
-        if let Some((_, message, time)) = worst {
-            report.diagnostics.push(at(
-                mission,
-                i,
-                Code::Planner,
-                format!("{message} at t = {time:.3} s"),
-                "within this motion".to_string(),
-                "this is a planner fault the check caught, not a fault of the script: please \
-                 report the script"
-                    .to_string(),
-            ));
-        }
-    }
-    for (i, worst) in worst_line.into_iter().enumerate() {
-        if let Some((_, message, time)) = worst {
-            report.diagnostics.push(at(
-                mission,
-                i,
-                Code::Line,
-                format!("{message} at t = {time:.3} s"),
-                "along this line".to_string(),
-                "move the line away from singularities and joint limits, or use `moveJ`"
-                    .to_string(),
-            ));
-        }
-    }
-}
-
-/// The worst jerk excess of each instruction: a planner fault, with the settings that avoid it.
-fn report_jerk(mission: &Mission, worst_jerk: Worst, report: &mut Report) {
-    for (i, worst) in worst_jerk.into_iter().enumerate() {
-        if let Some((_, message, time)) = worst {
-            report.diagnostics.push(at(
-                mission,
-                i,
-                Code::Planner,
-                format!("{message} at t = {time:.3} s"),
-                "within this motion".to_string(),
-                "this is a planner fault the check caught, not a fault of the script: please \
-                 report the script; until it is fixed, a lower speed or acceleration for this \
-                 motion (`speed joint`, `accel joint`, or on a line `speed linear`, \
-                 `accel linear`) or a higher `jerk joint` setting avoids it"
-                    .to_string(),
-            ));
+/// The worst limit excess (a planner fault), the worst line error and the worst jerk excess (a
+/// planner fault too, with the settings that avoid it) of each instruction, in that order.
+fn report_worst(
+    mission: &Mission,
+    worst_limit: Worst,
+    worst_jerk: Worst,
+    worst_line: Worst,
+    report: &mut Report,
+) {
+    const FAULT: &str = "this is a planner fault the check caught, not a fault of the script: \
+                         please report the script";
+    let jerk_help = format!(
+        "{FAULT}; until it is fixed, a lower speed or acceleration for this motion (`speed \
+         joint`, `accel joint`, or on a line `speed linear`, `accel linear`) or a higher `jerk \
+         joint` setting avoids it"
+    );
+    let kinds = [
+        (
+            worst_limit,
+            Code::Planner,
+            "within this motion",
+            FAULT.to_string(),
+        ),
+        (
+            worst_line,
+            Code::Line,
+            "along this line",
+            "move the line away from singularities and joint limits, or use `moveJ`".to_string(),
+        ),
+        (worst_jerk, Code::Planner, "within this motion", jerk_help),
+    ];
+    for (worst, code, label, help) in kinds {
+        for (i, worst) in worst.into_iter().enumerate() {
+            if let Some((_, message, time)) = worst {
+                report.diagnostics.push(at(
+                    mission,
+                    i,
+                    code,
+                    format!("{message} at t = {time:.3} s"),
+                    label.to_string(),
+                    help.clone(),
+                ));
+            }
         }
     }
 }
