@@ -3,7 +3,7 @@
 //! real terminal (tmux: the line editor, completion, Ctrl-C during a motion and at the prompt,
 //! Ctrl-D, the history file).
 
-use std::io::Write as _;
+use std::io::{ErrorKind, Write as _};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
@@ -429,12 +429,16 @@ fn repl_on_port(cwd: &Path, args: &[&str], input: &str) -> Output {
         .stderr(Stdio::piped())
         .spawn()
         .expect("the arm binary runs");
-    child
+    let written = child
         .stdin
         .take()
         .expect("stdin")
-        .write_all(input.as_bytes())
-        .expect("the input is written");
+        .write_all(input.as_bytes());
+    // A session refused before it reads (a FILE whose scene cannot be) may exit before the
+    // input is written: a closed pipe is then its answer, not a failure of the test.
+    if let Err(e) = written {
+        assert_eq!(e.kind(), ErrorKind::BrokenPipe, "the input is written: {e}");
+    }
     child.wait_with_output().expect("arm repl ends")
 }
 
