@@ -613,3 +613,53 @@ fn a_joint_move_with_in_d_between_lines_takes_exactly_d() {
         }
     }
 }
+
+/// Every duration `in Xs` the `arm::duration` help of `text` names.
+fn named_durations(text: &str) -> Vec<f64> {
+    let outcome = outcome(text);
+    let help = (outcome.diagnostics.iter())
+        .find(|d| d.code == Code::Duration)
+        .and_then(|d| d.help.clone())
+        .unwrap_or_default();
+    (help.split('`').skip(1).step_by(2))
+        .filter_map(|s| s.strip_prefix("in ")?.strip_suffix('s')?.parse().ok())
+        .collect()
+}
+
+#[test]
+fn a_joint_move_between_lines_is_told_the_durations_it_can_take() {
+    // Joint 1 keeps moving at both ends of the move between the lines: just above its shortest
+    // duration, there are durations it cannot take exactly, which the help must not name.
+    let script = |d: f64| {
+        format!(
+            "moveJ p(300, 0, 200, 180, 0, 0)\nmoveL p(300, 0, 250, 180, 0, 0) fly\n\
+             moveJ p(300, 100, 250, 180, 0, 0) in {d}s fly\nmoveL p(300, 100, 200, 180, 0, 0)\n"
+        )
+    };
+    let plans = |d: f64| !outcome(&script(d)).diagnostics.has_errors();
+    let least = suggested(&script(0.001)).expect("a too short D names one");
+    assert!(plans(least), "the suggested {least} s does not plan");
+    assert!(!plans(least - 0.001), "{least} s is not the least");
+    let mut refused = 0;
+    for ms in 1..=40 {
+        let d = f64::from(ms).mul_add(0.001, least - 0.02);
+        if plans(d) {
+            continue;
+        }
+        refused += 1;
+        let named = named_durations(&script(d));
+        assert!(!named.is_empty(), "{d} s: nothing named");
+        for &t in &named {
+            assert!(plans(t), "{d} s names {t} s, which does not plan");
+            // Nearest: nothing on the millisecond grid between `d` and `t` plans.
+            let (from, to) = if t < d { (t, d) } else { (d, t) };
+            let mut between = from + 0.001;
+            while between < to - 0.0005 {
+                assert!(!plans(between), "{d} s names {t} s, but {between} s plans");
+                between += 0.001;
+            }
+        }
+    }
+    // The case means something only if it meets durations refused.
+    assert!(refused > 0, "no duration near {least} s was refused");
+}

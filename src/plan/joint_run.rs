@@ -17,6 +17,7 @@ use super::limits::{DURATION_TOLERANCE, joint_limits, tightest};
 use super::messages;
 use super::scurve::{ProfileLimits, SCurve};
 use super::trajectory::{Motion, SegmentKind};
+use crate::diagnostic::short;
 use crate::diagnostic::{Code, Diagnostic};
 use crate::robot::{DOF, Joints, LIMIT_TOLERANCE, Robot};
 use crate::source::Span;
@@ -297,20 +298,18 @@ fn fixed_stretch(
     if head + tail >= n {
         // Only pieces next to lines: one, or two meeting at rest at the via point.
         let run = fly::stop_and_go(points, ends, limits, robot).ok_or(None)?;
-        let shortest = run.shortest();
-        let least: f64 = shortest.iter().sum();
+        let least: f64 = run.shortest().iter().sum();
+        let accepts = |d: f64| exactly(&run, d).is_some();
         if d + DURATION_TOLERANCE < least {
-            return Err(Some(messages::too_short(span, d, least)));
+            let write = nearest_written(&accepts, least - DURATION_TOLERANCE, None);
+            return Err(Some(messages::too_short_writing(span, d, least, write)));
         }
-        let mut tries = vec![shortest.iter().map(|s| s * d / least).collect::<Vec<_>>()];
-        if let [first, second] = *shortest {
-            tries.push(vec![first, d - first]);
-            tries.push(vec![d - second, second]);
-        }
-        return tries
-            .iter()
-            .find_map(|durations| run.timed(durations))
-            .ok_or_else(|| Some(not_exactly(span, d)));
+        return exactly(&run, d).ok_or_else(|| {
+            let lowest = least - DURATION_TOLERANCE;
+            let below = nearest_written(&accepts, d, Some(lowest));
+            let above = nearest_written(&accepts, d, None);
+            Some(not_exactly(span, d, below, above))
+        });
     }
     let rest = |start_line: bool, end_line: bool| RunEnds {
         start: if start_line {
@@ -349,16 +348,91 @@ fn fixed_stretch(
     ))
 }
 
+/// The pieces next to lines timed to take `d` together: in proportion to their shortest
+/// durations, or (two pieces) one at its shortest and the other taking the rest.
+fn exactly(run: &fly::StopAndGo, d: f64) -> Option<PieceRun> {
+    let shortest = run.shortest();
+    let least: f64 = shortest.iter().sum();
+    let mut tries = vec![shortest.iter().map(|s| s * d / least).collect::<Vec<_>>()];
+    if let [first, second] = *shortest {
+        tries.push(vec![first, d - first]);
+        tries.push(vec![d - second, second]);
+    }
+    tries.iter().find_map(|durations| run.timed(durations))
+}
+
+/// How far above a duration [`nearest_written`] looks for one a motion can take, s: a motion
+/// may take at most an hour.
+const LONGEST_WRITTEN: f64 = 3600.0;
+
+/// The duration nearest `from` that a user can write in whole milliseconds and that `accepts`:
+/// at or above `from`, or with `Some(lowest)` at or below it and not below `lowest`. `None` if
+/// there is none in reach.
+///
+/// Steps that double from 1 ms find an accepted duration, and a bisection between it and the
+/// last refused one brings it back to the boundary of the durations accepted.
+fn nearest_written(accepts: &dyn Fn(f64) -> bool, from: f64, lowest: Option<f64>) -> Option<f64> {
+    let seconds = |ms: f64| ms / 1000.0;
+    let (start, limit, dir) = match lowest {
+        None => (
+            (from * 1000.0).ceil(),
+            (LONGEST_WRITTEN * 1000.0).max((from * 1000.0).ceil()),
+            1.0,
+        ),
+        Some(lowest) => ((from * 1000.0).floor(), (lowest * 1000.0).ceil(), -1.0),
+    };
+    if (limit - start) * dir < 0.0 {
+        return None;
+    }
+    let mut refused = start - dir;
+    let mut at = start;
+    let mut step = 1.0;
+    while !accepts(seconds(at)) {
+        if (at - limit) * dir >= 0.0 {
+            return None;
+        }
+        refused = at;
+        at = if dir > 0.0 {
+            (at + step).min(limit)
+        } else {
+            (at - step).max(limit)
+        };
+        step *= 2.0;
+    }
+    let mut good = at;
+    while (good - refused).abs() > 1.0 {
+        let mid = f64::midpoint(good, refused).floor();
+        if accepts(seconds(mid)) {
+            good = mid;
+        } else {
+            refused = mid;
+        }
+    }
+    Some(seconds(good))
+}
+
 /// A motion next to a line that cannot take exactly `d` (long enough, but its joints with
-/// speeds at both ends cannot all be stretched to it).
-fn not_exactly(span: Span, d: f64) -> Diagnostic {
+/// speeds at both ends cannot all be stretched to it), with the nearest durations below and
+/// above that it can take, if any.
+fn not_exactly(span: Span, d: f64, below: Option<f64>, above: Option<f64>) -> Diagnostic {
+    let nearest = match (below, above) {
+        (Some(b), Some(a)) => format!(
+            "the nearest it can take are `in {}s` and `in {}s`; ",
+            short(b),
+            short(a)
+        ),
+        (Some(t), None) | (None, Some(t)) => {
+            format!("the nearest it can take is `in {}s`; ", short(t))
+        }
+        (None, None) => String::new(),
+    };
     Diagnostic::error(
         Code::Duration,
         span,
-        format!("this motion cannot take exactly {d} s flying from or into the line next to it"),
+        format!("this motion cannot take exactly {} s flying from or into the line next to it", short(d)),
     )
     .label("not a duration its joints can all take")
-    .help("a joint that keeps moving through a point cannot be slowed to every duration: try another `in`, leave `in` out, or add a `via` point, whose stop takes up the time")
+    .help(format!("a joint that keeps moving through a point cannot be slowed to every duration: {nearest}or leave `in` out, or add a `via` point, whose stop takes up the time"))
 }
 
 /// Where a run swings furthest past a joint's position limit, from each joint's lowest and

@@ -37,17 +37,43 @@ pub(super) fn too_short(span: Span, asked: f64, shortest: f64) -> Diagnostic {
         .label("no duration fits")
         .help("the settings in effect are too small to work with; raise them");
     }
+    let next_ms = ((shortest - DURATION_TOLERANCE) * 1000.0).ceil() / 1000.0;
+    too_short_writing(span, asked, shortest, Some(next_ms))
+}
+
+/// `in D` shorter than the motion can be, `write` the least duration (whole ms) it can take
+/// that the help names, if there is one: a motion flying from or into a line may not take
+/// every duration longer than its shortest.
+pub(super) fn too_short_writing(
+    span: Span,
+    asked: f64,
+    shortest: f64,
+    write: Option<f64>,
+) -> Diagnostic {
+    let next_ms = ((shortest - DURATION_TOLERANCE) * 1000.0).ceil() / 1000.0;
+    let help = match write {
+        Some(write) if write > next_ms + DURATION_TOLERANCE => format!(
+            "its joints can take {shortest:.3} s but not the durations just above it: the least \
+             in whole milliseconds is {} s; write `in {}s`, or leave `in` out",
+            short(write),
+            short(write)
+        ),
+        Some(write) => format!(
+            "the shortest feasible duration is {shortest:.3} s; write `in {}s` or more, or leave `in` out",
+            short(write)
+        ),
+        None => format!(
+            "its joints can take {shortest:.3} s but no longer duration exactly: leave `in` \
+             out, or add a `via` point, whose stop takes up the time"
+        ),
+    };
     Diagnostic::error(
         Code::Duration,
         span,
         format!("this motion cannot be done in {} s", short(asked)),
     )
     .label("too short within the limits")
-    .help(format!(
-        "the shortest feasible duration is {:.3} s; write `in {}s` or more, or leave `in` out",
-        shortest,
-        short(((shortest - DURATION_TOLERANCE) * 1000.0).ceil() / 1000.0)
-    ))
+    .help(help)
 }
 
 /// The diagnostic for a line that cannot be drawn. `length` is the line's, mm. Whatever
