@@ -53,8 +53,9 @@ pub(super) fn too_short_writing(
     let next_ms = ((shortest - DURATION_TOLERANCE) * 1000.0).ceil() / 1000.0;
     let help = match write {
         Some(write) if write > next_ms + DURATION_TOLERANCE => format!(
-            "its joints can take {shortest:.3} s but not the durations just above it: the least \
-             in whole milliseconds is {} s; write `in {}s`, or leave `in` out",
+            "the least duration its joints can take exactly, in whole milliseconds, is {} s (a \
+             joint still moving from or into a line cannot take every duration above its \
+             shortest, {shortest:.4} s); write `in {}s`, or leave `in` out",
             short(write),
             short(write)
         ),
@@ -63,8 +64,9 @@ pub(super) fn too_short_writing(
             short(write)
         ),
         None => format!(
-            "its joints can take {shortest:.3} s but no longer duration exactly: leave `in` \
-             out, or add a `via` point, whose stop takes up the time"
+            "no duration its joints can take exactly was found (a joint still moving from or \
+             into a line cannot take every duration above its shortest, {shortest:.4} s): \
+             leave `in` out, or add a `via` point, whose stop takes up the time"
         ),
     };
     Diagnostic::error(

@@ -5,8 +5,9 @@
 //! At every grid point each joint `i` must keep `|q'_i| u-dot <= v_i` and
 //! `|q''_i x + q'_i u-ddot| <= a_i` (the constraint is checked at the start of each interval
 //! with the interval's acceleration, as TOPP-RA does), the tool its linear speed and
-//! acceleration, and `|q'''_i| u-dot^3` at most a share of the joint's jerk (half: the rest is
-//! left for the other terms of the joint jerk, see [`super::jerk`]). For a given `x` the
+//! acceleration, `|q'''_i| u-dot^3` at most a share of the joint's jerk (half: the rest is
+//! left for the other terms of the joint jerk, see [`super::jerk`]), and `|3 q''_i u-dot
+//! u-ddot|` at most another share (which bounds `u-ddot` the more, the faster the path goes). For a given `x` the
 //! feasible `u-ddot` is an interval; the largest `x` for which it is not empty is the maximum
 //! velocity curve.
 //! A backward pass finds the largest `x` at each point from which the end can still be
@@ -52,6 +53,8 @@ pub(super) struct PlaneLimits {
     /// The share of each joint's jerk that the speed's own term `q''' u-dot^3` may take (the
     /// rest is left for the terms of the path's acceleration and jerk).
     pub(super) speed_jerk: f64,
+    /// The share of each joint's jerk that the term `3 q'' u-dot u-ddot` may take.
+    pub(super) accel_jerk: f64,
 }
 
 /// A grid point of the profile: where, how fast, and the acceleration to the next point.
@@ -74,6 +77,8 @@ struct Point<'r> {
     speed: f64,
     accel: f64,
     jerk_speed: f64,
+    /// Per joint: the jerk its term `3 q'' u-dot u-ddot` may take (after the local scale).
+    jerk_accel: [f64; DOF],
     /// The highest `x` allowed here by other means (a plateau the jerk needs).
     ceiling: f64,
 }
@@ -93,6 +98,12 @@ impl Point<'_> {
             let (p, q) = ((-a - dd * x) / d, (a - dd * x) / d);
             lo = lo.max(p.min(q));
             hi = hi.min(p.max(q));
+            let m = 3.0 * dd.abs() * x.sqrt();
+            if m > 0.0 && self.jerk_accel[i].is_finite() {
+                let b = self.jerk_accel[i] / m;
+                lo = lo.max(-b);
+                hi = hi.min(b);
+            }
         }
         (lo, hi)
     }
@@ -162,6 +173,7 @@ pub(super) fn optimal(
                 speed: limits.speed,
                 accel: limits.accel,
                 jerk_speed,
+                jerk_accel: limits.j.map(|j| limits.accel_jerk * j * s * s * s),
                 ceiling,
             }
         })
@@ -217,6 +229,7 @@ mod tests {
             a: [4.0; DOF],
             j: [f64::INFINITY; DOF],
             speed_jerk: 0.5,
+            accel_jerk: f64::INFINITY,
         }
     }
 

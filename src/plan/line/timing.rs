@@ -44,6 +44,13 @@ const USE_JERK: f64 = 0.98;
 /// `q''' u-dot^3` take: the rest is left for the terms of the path's acceleration and jerk.
 const SPEED_JERK: f64 = 0.5;
 
+/// The share of each joint's jerk limit the phase plane lets the term `3 q'' u-dot u-ddot`
+/// take: the path's acceleration at speed where the path curves in the joints. Unbounded,
+/// that term is what most exceeds the jerk on fast lines (twice the limit where the path
+/// acceleration turns at speed), and meeting it afterwards slows down the whole window; at
+/// 0.8 the lines of `benches/compare` are fastest (see docs/planning.md).
+const ACCEL_JERK: f64 = 0.8;
+
 /// A joint jerk too high, not widened for, whose speed term (`q''' u-dot^3`) is less than this
 /// share of it is lowered by less acceleration where it is (when the candidate says so; else
 /// by a lower speed there).
@@ -526,6 +533,7 @@ fn averaged(
         a: limits.joints.map(|l| l.a * USE * candidate.accel),
         j: limits.joints.map(|l| l.j * USE_JERK),
         speed_jerk: SPEED_JERK,
+        accel_jerk: ACCEL_JERK,
     };
     // The ramp time of the acceleration planned to at the joint's jerk (at the shares planned
     // to).
