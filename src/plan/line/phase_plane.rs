@@ -53,8 +53,6 @@ pub(super) struct PlaneLimits {
     /// The share of each joint's jerk that the speed's own term `q''' u-dot^3` may take (the
     /// rest is left for the terms of the path's acceleration and jerk).
     pub(super) speed_jerk: f64,
-    /// The share of each joint's jerk that the term `3 q'' u-dot u-ddot` may take.
-    pub(super) accel_jerk: f64,
 }
 
 /// A grid point of the profile: where, how fast, and the acceleration to the next point.
@@ -89,6 +87,14 @@ impl Point<'_> {
         let (mut lo, mut hi) = (-self.accel, self.accel);
         for i in 0..DOF {
             let (d, dd, a) = (self.rates.dq[i], self.rates.ddq[i], self.a[i]);
+            // The term `3 q'' u-dot u-ddot` of the joint's jerk, also of a joint that does not
+            // move along the path here.
+            let m = 3.0 * dd.abs() * x.sqrt();
+            if m > 0.0 && self.jerk_accel[i].is_finite() {
+                let b = self.jerk_accel[i] / m;
+                lo = lo.max(-b);
+                hi = hi.min(b);
+            }
             if d.abs() <= STILL_JOINT {
                 if dd.abs() * x > a {
                     return (f64::INFINITY, f64::NEG_INFINITY);
@@ -98,12 +104,6 @@ impl Point<'_> {
             let (p, q) = ((-a - dd * x) / d, (a - dd * x) / d);
             lo = lo.max(p.min(q));
             hi = hi.min(p.max(q));
-            let m = 3.0 * dd.abs() * x.sqrt();
-            if m > 0.0 && self.jerk_accel[i].is_finite() {
-                let b = self.jerk_accel[i] / m;
-                lo = lo.max(-b);
-                hi = hi.min(b);
-            }
         }
         (lo, hi)
     }
@@ -141,13 +141,14 @@ impl Point<'_> {
 /// The time-optimal knots on the grid `u0 + k (u1 - u0) / n` (`rates` has `n + 1` entries),
 /// from `u-dot` at most `entry` to at most `exit`, with each point's joint limits scaled by its
 /// `scale` (speed by `s`, acceleration by `s^2`, jerk by `s^3`, as a local slow-down in time
-/// would), its joint accelerations further by its `accel` share, and `x` at most its
-/// `ceiling`. Returns the knots; the first and last `x` are the
+/// would), its joint accelerations further by its `accel` share, `x` at most its `ceiling`,
+/// and the term `3 q'' u-dot u-ddot` of each joint's jerk at most its `accel_jerk` share of
+/// the joint's jerk limit (infinite: unbounded). Returns the knots; the first and last `x` are the
 /// entry and exit actually used, which may be lower than asked.
 pub(super) fn optimal(
     (u0, u1): (f64, f64),
     rates: &[Rates],
-    (scale, accel, ceiling): (&[f64], &[f64], &[f64]),
+    (scale, accel, ceiling, accel_jerk): (&[f64], &[f64], &[f64], &[f64]),
     limits: &PlaneLimits,
     entry: f64,
     exit: f64,
@@ -156,8 +157,8 @@ pub(super) fn optimal(
     let step = (u1 - u0) / n as f64;
     let points: Vec<Point<'_>> = rates
         .iter()
-        .zip(scale.iter().zip(accel).zip(ceiling))
-        .map(|(r, ((&s, &share), &ceiling))| {
+        .zip(scale.iter().zip(accel).zip(ceiling).zip(accel_jerk))
+        .map(|(r, (((&s, &share), &ceiling), &accel_jerk))| {
             let mut jerk_speed = f64::INFINITY;
             for i in 0..DOF {
                 let d3 = r.dddq[i].abs();
@@ -173,7 +174,7 @@ pub(super) fn optimal(
                 speed: limits.speed,
                 accel: limits.accel,
                 jerk_speed,
-                jerk_accel: limits.j.map(|j| limits.accel_jerk * j * s * s * s),
+                jerk_accel: limits.j.map(|j| accel_jerk * j * s * s * s),
                 ceiling,
             }
         })
@@ -229,7 +230,6 @@ mod tests {
             a: [4.0; DOF],
             j: [f64::INFINITY; DOF],
             speed_jerk: 0.5,
-            accel_jerk: f64::INFINITY,
         }
     }
 
@@ -250,7 +250,12 @@ mod tests {
         let knots = optimal(
             (0.0, 1.0),
             &rates,
-            (&[1.0; 2001], &[1.0; 2001], &[f64::INFINITY; 2001]),
+            (
+                &[1.0; 2001],
+                &[1.0; 2001],
+                &[f64::INFINITY; 2001],
+                &[f64::INFINITY; 2001],
+            ),
             &limits(),
             0.0,
             0.0,
@@ -282,7 +287,12 @@ mod tests {
         let knots = optimal(
             (0.0, 1.0),
             &rates,
-            (&[1.0; 101], &[1.0; 101], &[f64::INFINITY; 101]),
+            (
+                &[1.0; 101],
+                &[1.0; 101],
+                &[f64::INFINITY; 101],
+                &[f64::INFINITY; 101],
+            ),
             &limits(),
             0.0,
             0.0,
@@ -290,5 +300,53 @@ mod tests {
         let peak = knots.iter().map(|k| k.x).fold(0.0, f64::max);
         // Joint 2 does not move along the path: 16 x <= 4.
         assert!((peak - 0.25).abs() < 1e-9, "{peak}");
+    }
+
+    /// A joint that curves along the path (`q''`), its term `3 q'' u-dot u-ddot` bounded to a
+    /// share of its jerk: every knot keeps it, which the profile without the bound does not.
+    #[test]
+    fn the_turning_term_of_the_jerk_bounds_the_acceleration_at_speed() {
+        let mut dq = Joints::zeros();
+        dq[0] = 1.0;
+        let mut ddq = Joints::zeros();
+        ddq[1] = 1.0;
+        let rates = vec![
+            Rates {
+                dq,
+                ddq,
+                dddq: Joints::zeros(),
+            };
+            201
+        ];
+        let mut limits = limits();
+        limits.j[1] = 10.0;
+        let turning = |share: f64| {
+            let knots = optimal(
+                (0.0, 1.0),
+                &rates,
+                (
+                    &[1.0; 201],
+                    &[1.0; 201],
+                    &[f64::INFINITY; 201],
+                    &[share; 201],
+                ),
+                &limits,
+                0.0,
+                0.0,
+            );
+            // The bound holds at the start of each interval, with the interval's acceleration.
+            knots
+                .iter()
+                .map(|k| 3.0 * k.x.max(0.0).sqrt() * k.udd.abs())
+                .fold(0.0, f64::max)
+        };
+        let bounded = turning(0.8);
+        assert!(bounded <= 0.8 * 10.0 * (1.0 + 1e-9), "{bounded}");
+        assert!(
+            bounded > 0.5 * 8.0,
+            "{bounded}: the bound is not what limits it"
+        );
+        let free = turning(f64::INFINITY);
+        assert!(free > 2.0 * 8.0, "{free}");
     }
 }

@@ -45,11 +45,16 @@ const USE_JERK: f64 = 0.98;
 const SPEED_JERK: f64 = 0.5;
 
 /// The share of each joint's jerk limit the phase plane lets the term `3 q'' u-dot u-ddot`
-/// take: the path's acceleration at speed where the path curves in the joints. Unbounded,
-/// that term is what most exceeds the jerk on fast lines (twice the limit where the path
-/// acceleration turns at speed), and meeting it afterwards slows down the whole window; at
-/// 0.8 the lines of `benches/compare` are fastest (see docs/planning.md).
+/// (the path's acceleration at speed where the path curves in the joints) take, where the
+/// check found that term to be a large part of a jerk too high: bounding it there in the plane
+/// lowers the path acceleration only where and as fast as the path goes, which costs less
+/// than slowing the window's whole span down (twice the jerk limit was seen where the path
+/// acceleration turns at speed on fast lines).
 const ACCEL_JERK: f64 = 0.8;
+
+/// A joint jerk too high, not widened for, of which the term `3 q'' u-dot u-ddot` is at least
+/// this share, is met by bounding that term in the phase plane ([`ACCEL_JERK`]) there.
+const ACCEL_JERK_SHARE: f64 = 0.3;
 
 /// A joint jerk too high, not widened for, whose speed term (`q''' u-dot^3`) is less than this
 /// share of it is lowered by less acceleration where it is (when the candidate says so; else
@@ -126,6 +131,9 @@ struct Usage {
     /// The share of the worst jerk that is the speed's own term (`q''' u-dot^3`), which only a
     /// lower speed lowers.
     speed_jerk_share: f64,
+    /// The share of the worst jerk that is the term `3 q'' u-dot u-ddot`, which less path
+    /// acceleration at that speed lowers.
+    accel_jerk_share: f64,
     /// Every joint's acceleration, rad/s^2 (signed): for the mean jerk between two samples.
     qdd: Joints,
 }
@@ -141,7 +149,8 @@ impl Usage {
             let a = out.qdd[i].abs() / l.a;
             let own = dq[i] * p.uddd;
             let cubed = dddq[i] * p.ud * p.ud * p.ud;
-            let jerk = own + 3.0 * ddq[i] * p.ud * p.udd + cubed;
+            let turning = 3.0 * ddq[i] * p.ud * p.udd;
+            let jerk = own + turning + cubed;
             let j = jerk.abs() / l.j;
             out.speed = out.speed.max(v);
             out.accel = out.accel.max(a);
@@ -149,6 +158,7 @@ impl Usage {
                 out.jerk = j;
                 out.path_jerk_share = own.abs() / jerk.abs().max(1e-300);
                 out.speed_jerk_share = cubed.abs() / jerk.abs().max(1e-300);
+                out.accel_jerk_share = turning.abs() / jerk.abs().max(1e-300);
             }
         }
         out
@@ -533,7 +543,6 @@ fn averaged(
         a: limits.joints.map(|l| l.a * USE * candidate.accel),
         j: limits.joints.map(|l| l.j * USE_JERK),
         speed_jerk: SPEED_JERK,
-        accel_jerk: ACCEL_JERK,
     };
     // The ramp time of the acceleration planned to at the joint's jerk (at the shares planned
     // to).
@@ -546,6 +555,7 @@ fn averaged(
         scale: vec![1.0; n + 1],
         accel: vec![1.0; n + 1],
         ceiling: vec![f64::INFINITY; n + 1],
+        accel_jerk: vec![f64::INFINITY; n + 1],
         tau,
     };
     let (mut v0, mut v1) = (entry, exit);
@@ -574,7 +584,7 @@ fn averaged(
                 let by = jerk_over.max(linear_over).min(WIDEN_STEP);
                 next.tau = next.tau.max(shape.tau * by * 1.002);
             } else if jerk_over > 1.0 {
-                jerk_slow.push((lo, hi, jerk_over, usage.speed_jerk_share));
+                jerk_slow.push((lo, hi, jerk_over, usage));
             }
             if local > 1.0 {
                 for k in lo..=hi {
@@ -584,9 +594,15 @@ fn averaged(
             over |= local > 1.0 || jerk_over > 1.0 || linear_over > 1.0;
         }
         if next.tau <= shape.tau {
-            for (lo, hi, by, speed_share) in jerk_slow {
+            for (lo, hi, by, usage) in jerk_slow {
                 for k in lo..=hi {
-                    if candidate.slow_accel && speed_share < SLOW_SPEED_SHARE {
+                    if usage.accel_jerk_share >= ACCEL_JERK_SHARE {
+                        // Mostly the path's acceleration at speed: that term bounded in the
+                        // plane, lower each round it is still too high.
+                        next.accel_jerk[k] = next.accel_jerk[k]
+                            .min(ACCEL_JERK)
+                            .min(shape.accel_jerk[k] / (by * 1.002));
+                    } else if candidate.slow_accel && usage.speed_jerk_share < SLOW_SPEED_SHARE {
                         // Mostly the terms of the path's acceleration and jerk: less
                         // acceleration there lowers both, keeping the speed.
                         next.accel[k] = next.accel[k].min(shape.accel[k] / (by * 1.002));
@@ -624,14 +640,16 @@ fn averaged(
 }
 
 /// What the tightening has changed: per grid point of the path a scale of the joints' limits
-/// (as a slow-down in time would scale them), a further share of their acceleration, and a
+/// (as a slow-down in time would scale them), a further share of their acceleration, a
 /// ceiling on `u-dot^2` (none set by the tightening: the plateaus at the speed's peaks and
-/// dips are made by [`build`] for the window it builds with), and the window.
+/// dips are made by [`build`] for the window it builds with), and the share of each joint's
+/// jerk the term `3 q'' u-dot u-ddot` may take ([`ACCEL_JERK`]); and the window.
 #[derive(Clone, Debug, PartialEq)]
 struct Shape {
     scale: Vec<f64>,
     accel: Vec<f64>,
     ceiling: Vec<f64>,
+    accel_jerk: Vec<f64>,
     tau: f64,
 }
 
@@ -705,10 +723,13 @@ fn build(
         let scales: Vec<f64> = (0..=grid).map(|k| scale_at(place(k))).collect();
         let accels: Vec<f64> = (0..=grid).map(|k| at(&shape.accel, place(k))).collect();
         let ceilings: Vec<f64> = (0..=grid).map(|k| at(ceiling, place(k))).collect();
+        let accel_jerks: Vec<f64> = (0..=grid)
+            .map(|k| at(&shape.accel_jerk, place(k)))
+            .collect();
         let mut knots = phase_plane::optimal(
             (ua, ub),
             &rates,
-            (&scales, &accels, &ceilings),
+            (&scales, &accels, &ceilings, &accel_jerks),
             plane,
             *entry,
             *exit,
@@ -717,7 +738,7 @@ fn build(
             knots = phase_plane::optimal(
                 (ua, ub),
                 &rates,
-                (&scales, &accels, &plateaus),
+                (&scales, &accels, &plateaus, &accel_jerks),
                 plane,
                 *entry,
                 *exit,
