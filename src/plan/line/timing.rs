@@ -457,13 +457,20 @@ fn one_zone(path: &LinePath, limits: &LineLimits, entry: f64, exit: f64) -> Opti
 
 /// How an excess of the joints' jerk is met, each planned (with each of [`ACCEL_SHARES`]) and
 /// the fastest kept: the share of the worst joint jerk that is the path's own term
-/// (`q' u-dddot`) from which the window widens, and whether the rest is met by less
-/// acceleration where it is (keeping the speed) rather than by a lower speed there. The first
+/// (`q' u-dddot`) from which the window widens, whether the rest is met by less
+/// acceleration where it is (keeping the speed) rather than by a lower speed there, and
+/// whether the term `3 q'' u-dot u-ddot` is bounded ([`ACCEL_JERK`]) along the whole line from
+/// the start rather than where the check finds it (the way of less acceleration: bounded from
+/// the start, it is the fastest on some lines and slows others whose jerk it never raised). The first
 /// suits lines whose excess is mostly the window's; the others lines where a few places need
 /// it and slowing those down is cheaper than a wider window (which costs its width on the
 /// whole line), near the peak speed (where much of the jerk is the speed's own terms) or where
 /// the path's acceleration and its changes are.
-const SLOWINGS: [(f64, bool); 3] = [(0.5, false), (f64::INFINITY, false), (f64::INFINITY, true)];
+const SLOWINGS: [(f64, bool, bool); 3] = [
+    (0.5, false, false),
+    (f64::INFINITY, false, false),
+    (f64::INFINITY, true, true),
+];
 
 /// The shares of each joint's acceleration limit the averaged profile is planned to, its
 /// window `a / j` narrowed with it: a short line, or one whose joints swing from speeding up to
@@ -482,6 +489,9 @@ struct Candidate {
     slow_accel: bool,
     /// The share of each joint's acceleration planned to (the window its ramp at the jerk).
     accel: f64,
+    /// Whether the term `3 q'' u-dot u-ddot` is bounded ([`ACCEL_JERK`]) along the whole line
+    /// from the start.
+    turning: bool,
 }
 
 /// The first candidate: the full acceleration, the window widened at half the jerk's path
@@ -490,6 +500,7 @@ const FIRST: Candidate = Candidate {
     widen: SLOWINGS[0].0,
     slow_accel: SLOWINGS[0].1,
     accel: 1.0,
+    turning: SLOWINGS[0].2,
 };
 
 /// The fastest of the averaged profiles over [`SLOWINGS`] and [`ACCEL_SHARES`] (only the
@@ -503,11 +514,12 @@ fn fastest_averaged(path: &LinePath, limits: &LineLimits, entry: f64, exit: f64)
     };
     let mut best = averaged(path, limits, entry, exit, FIRST);
     for &accel in accel_shares {
-        for &(widen, slow_accel) in &SLOWINGS {
+        for &(widen, slow_accel, turning) in &SLOWINGS {
             let candidate = Candidate {
                 widen,
                 slow_accel,
                 accel,
+                turning,
             };
             if candidate == FIRST {
                 continue;
@@ -555,7 +567,14 @@ fn averaged(
         scale: vec![1.0; n + 1],
         accel: vec![1.0; n + 1],
         ceiling: vec![f64::INFINITY; n + 1],
-        accel_jerk: vec![f64::INFINITY; n + 1],
+        accel_jerk: vec![
+            if candidate.turning {
+                ACCEL_JERK
+            } else {
+                f64::INFINITY
+            };
+            n + 1
+        ],
         tau,
     };
     let (mut v0, mut v1) = (entry, exit);
