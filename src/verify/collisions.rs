@@ -17,9 +17,10 @@ use nalgebra::Isometry3;
 use super::{Clearance, MAX_WORK, NEAR_TRAVEL, Report, SAMPLE_PERIOD, at, too_much_work};
 use crate::collision::{Against, Collider, Contact, Nearest, Presses, Probe};
 use crate::diagnostic::Code;
-use crate::lang::mission::{InstructionKind, Mission};
+use crate::lang::mission::{InstructionKind, Mission, MoveKind};
 use crate::plan::trajectory::{EventKind, Segment, Trajectory};
 use crate::robot::{DOF, Joints, Robot};
+use crate::source::Span;
 use crate::state::ArmState;
 use crate::world::World;
 
@@ -406,7 +407,7 @@ fn report_hits(first_hit: Vec<Option<(f64, Hit)>>, mission: &Mission, report: &m
                  (`--from`, or jog the arm clear before the run){tool}"
             )
         } else {
-            hit_help(contact.against, b)
+            hit_help(contact.against, b, mission, i)
         };
         let label = match mission.instructions[i].kind {
             _ if time <= 0.0 => "where the mission starts",
@@ -414,33 +415,137 @@ fn report_hits(first_hit: Vec<Option<(f64, Hit)>>, mission: &Mission, report: &m
             InstructionKind::Wait(_) => "while the arm waits here",
             _ => "here",
         };
-        report.diagnostics.push(at(
+        let mut diagnostic = at(
             mission,
             i,
             Code::Collision,
             format!("the {a} hits the {b} at t = {time:.3} s{how}"),
             label.to_string(),
             help,
-        ));
+        );
+        if time > 0.0 {
+            for fly in flown(mission, i).into_iter().flatten() {
+                diagnostic = diagnostic
+                    .with_secondary(fly, "`fly` changes the path into and out of this point");
+            }
+        }
+        report.diagnostics.push(diagnostic);
     }
 }
 
-/// How to clear a hit found after the mission has started, by what was hit (`b`).
-fn hit_help(against: Against, b: &str) -> String {
-    match against {
-        Against::Table => "raise the target or the path over the table".to_string(),
-        Against::Obstacle | Against::Block => {
+/// The `fly`s that shape the path of instruction `i`, a motion: its own (it flies out of its
+/// target) and the one of the motion before it (it flies into this one's start).
+fn flown(mission: &Mission, i: usize) -> [Option<Span>; 2] {
+    let motion = |k: usize| match &mission.instructions[k].kind {
+        InstructionKind::Move(m) => Some(m),
+        _ => None,
+    };
+    let Some(this) = motion(i) else {
+        return [None, None];
+    };
+    let before = (0..i).rev().find_map(motion).and_then(|m| m.fly);
+    [this.fly, before]
+}
+
+/// How to clear a hit during instruction `i` found after the mission has started, by what was
+/// hit (`b`) and the motion: a line takes neither `via` nor `conf`, and a `fly` into or out of
+/// the motion bends its path near the point it flies through.
+fn hit_help(against: Against, b: &str, mission: &Mission, i: usize) -> String {
+    let line = matches!(
+        &mission.instructions[i].kind,
+        InstructionKind::Move(m) if m.kind == MoveKind::Linear
+    );
+    let mut help = match (against, line) {
+        (Against::Table, _) => "raise the target or the path over the table".to_string(),
+        (Against::Obstacle | Against::Block, false) => {
             format!("pass round the {b} with `via` points or higher, or move the target")
         }
-        Against::Arm => "reach the target in another configuration (`conf`), or pass \
-                             through joint positions clear of each other with `via`"
+        (Against::Obstacle | Against::Block, true) => format!(
+            "a line goes straight: split it into lines that pass round the {b} or over it, \
+             or go round it with a `moveJ ... via` before the line or in its place, or move \
+             the target"
+        ),
+        (Against::Arm, false) => "reach the target in another configuration (`conf`), or pass \
+                                  through joint positions clear of each other with `via`"
             .to_string(),
+        (Against::Arm, true) => "a line keeps the configuration it starts in: reach its start \
+                                 in another one (`conf` on the `moveJ` before it), or reach the \
+                                 target with a `moveJ` instead"
+            .to_string(),
+    };
+    let [own, before] = flown(mission, i);
+    let leave_out = match (own.is_some(), before.is_some()) {
+        (true, true) => Some("on this motion and on the one before it"),
+        (true, false) => Some("on this motion"),
+        (false, true) => Some("on the motion before it"),
+        (false, false) => None,
+    };
+    if let Some(place) = leave_out {
+        help.push_str(
+            "; flying through a point changes the path into and out of it: leave `fly` out ",
+        );
+        help.push_str(place);
+        help.push_str(" (marked)");
     }
+    help
 }
 
 #[cfg(test)]
 mod tests {
+    use std::path::Path;
+
     use super::*;
+    use crate::lang::{MemoryLoader, load_source};
+
+    fn mission(text: &str) -> Mission {
+        load_source(
+            Path::new("t.arm"),
+            text,
+            &MemoryLoader::new(),
+            &Robot::zju1(),
+        )
+        .mission
+    }
+
+    #[test]
+    fn a_line_is_not_told_to_take_via_or_conf() {
+        let m = mission("home\nmoveL p(300, 0, 200, 180, 0, 0)\n");
+        for against in [Against::Obstacle, Against::Block, Against::Arm] {
+            let help = hit_help(against, "obstacle `pond`", &m, 1);
+            assert!(!help.contains("with `via`"), "{help}");
+            assert!(!help.contains("configuration (`conf`)"), "{help}");
+            assert!(help.contains("moveJ"), "{help}");
+        }
+        // A joint move may take both.
+        let m = mission("home\nmoveJ p(300, 0, 200, 180, 0, 0)\n");
+        assert!(hit_help(Against::Obstacle, "obstacle `pond`", &m, 1).contains("`via` points"));
+        assert!(hit_help(Against::Arm, "base", &m, 1).contains("(`conf`)"));
+    }
+
+    #[test]
+    fn a_fly_into_or_out_of_the_motion_is_named() {
+        let text = "moveJ j(10, 0, 0, 0, 0, 0) fly\nsuction on\nmoveJ j(20, 0, 0, 0, 0, 0) fly\n\
+                    moveJ j(30, 0, 0, 0, 0, 0)\nmoveJ j(40, 0, 0, 0, 0, 0)\n";
+        let m = mission(text);
+        let help = |i| hit_help(Against::Table, "table", &m, i);
+        assert!(
+            help(0).ends_with("leave `fly` out on this motion (marked)"),
+            "{}",
+            help(0)
+        );
+        assert!(
+            help(2).contains("on this motion and on the one before it"),
+            "{}",
+            help(2)
+        );
+        assert!(
+            help(3).ends_with("on the motion before it (marked)"),
+            "{}",
+            help(3)
+        );
+        assert_eq!(help(4), "raise the target or the path over the table");
+        assert_eq!(flown(&m, 1), [None, None]);
+    }
 
     #[test]
     fn no_step_lets_a_point_travel_further_than_the_margin() {
