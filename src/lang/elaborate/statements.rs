@@ -157,6 +157,13 @@ impl Elaborator<'_> {
         let Ok(n) = self.loop_count(count, ctx, "repeat") else {
             return;
         };
+        if n == 0 {
+            // As a `for` over an empty range: most likely a slip, never an error.
+            let d = Diagnostic::warning(Code::Range, count.span, "this `repeat` runs no times")
+                .label("the count is 0")
+                .help("give a count of 1 or more, or remove the loop");
+            self.report_in(ctx, d);
+        }
         for k in 0..n {
             if !self.room_left(span) {
                 return;
