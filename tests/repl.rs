@@ -189,6 +189,31 @@ where
     assert_eq!(printed.matches("nothing moved").count(), 5, "{printed}");
 }
 
+/// A misspelt command gets the command as its "did you mean", not only a statement's keyword;
+/// a command word is not offered inside a body, where no command can stand.
+#[test]
+fn a_misspelt_command_is_taken_for_the_command() {
+    let dir = dir("misspelt");
+    let input = "jgo j1 5\nwher\npoitns\nmovej j(0, 0, 0, 0, 0, 0)\nrepeat 1 {\n    wher\n}\n";
+    let out = repl(&dir, &[], input);
+    let printed = text(&out);
+    let helps: Vec<&str> = (printed.lines())
+        .filter_map(|l| l.trim().strip_prefix("help: "))
+        .collect();
+    assert_eq!(
+        helps[..4],
+        [
+            "did you mean `jog`?",
+            "did you mean `where`?",
+            "did you mean `points`?",
+            "did you mean `moveJ`?",
+        ],
+        "{printed}"
+    );
+    assert_eq!(helps.len(), 5, "{printed}");
+    assert!(!helps[4].contains("`where`"), "{printed}");
+}
+
 #[test]
 fn blocks_picked_by_typed_statements_stay_where_they_were_put() {
     let dir = dir("pick");

@@ -116,7 +116,7 @@ impl<'a> Repl<'a> {
         Ok(Repl {
             robot,
             loader,
-            session,
+            session: session.with_commands(command::COMMANDS),
             arm,
             state,
             scene,

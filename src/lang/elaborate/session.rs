@@ -45,6 +45,8 @@ pub struct Session<'a> {
     settings: Settings,
     /// The number the next input's source is named with.
     next: usize,
+    /// The caller's own command words, which a misspelt first word of an input may stand for.
+    commands: &'static [&'static str],
     /// What the last accepted input or load changed, to take it back.
     last: Option<Snapshot>,
 }
@@ -73,7 +75,16 @@ impl<'a> Session<'a> {
             settings: Settings::default(),
             next: 1,
             last: None,
+            commands: &[],
         }
+    }
+
+    /// Takes `commands` (the REPL's `jog`, `where`, ...) as words an input may start with, so
+    /// that a misspelt first word is also matched against them ("did you mean `jog`?").
+    #[must_use]
+    pub fn with_commands(mut self, commands: &'static [&'static str]) -> Session<'a> {
+        self.commands = commands;
+        self
     }
 
     /// Every source of the session: each input, and every file loaded or imported.
@@ -200,7 +211,7 @@ impl<'a> Session<'a> {
     /// Elaborates one input: statements of the language, as a script's top level holds them.
     pub fn enter(&mut self, text: &str) -> Entered {
         let file = self.next_source(text);
-        let parsed = syntax::parse_file(file, text);
+        let parsed = syntax::parse_input(file, text, self.commands);
         let mut diagnostics = Diagnostics::new();
         diagnostics.extend_from(parsed.errors);
         if diagnostics.has_errors() {

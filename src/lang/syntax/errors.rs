@@ -31,8 +31,9 @@ pub(super) fn position(e: &Error<Rule>) -> usize {
     }
 }
 
-/// The diagnostic for a pest error in `text`.
-pub(super) fn describe(file: FileId, text: &str, e: &Error<Rule>) -> Diagnostic {
+/// The diagnostic for a pest error in `text`; `commands` are words the caller also takes as
+/// the first word of the text.
+pub(super) fn describe(file: FileId, text: &str, e: &Error<Rule>, commands: &[&str]) -> Diagnostic {
     let raw = position(e).min(text.len());
     let found = found_at(text, raw);
     let shown = shown_found(&found, text, raw);
@@ -121,7 +122,13 @@ pub(super) fn describe(file: FileId, text: &str, e: &Error<Rule>) -> Diagnostic 
         let after = text[word_start + word.len()..].trim_start();
         let help = if after.starts_with('=') {
             format!("to bind a name, write `let {word} = ...`")
-        } else if let Some(k) = closest(word, STATEMENT_WORDS.iter().copied()) {
+        } else if let Some(k) = closest(
+            word,
+            // A command stands only at the start of the text; on a tie the statement wins.
+            (STATEMENT_WORDS.iter())
+                .chain(commands.iter().filter(|_| line_start == 0))
+                .copied(),
+        ) {
             format!("did you mean `{k}`?")
         } else {
             "a statement starts with a keyword such as `moveJ`, `moveL`, `wait`, `suction`, or is \

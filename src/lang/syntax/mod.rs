@@ -49,15 +49,22 @@ pub const MAX_OPERATORS_PER_LINE: usize = 256;
 
 /// Parses a whole file, recovering from syntax errors statement by statement.
 pub fn parse_file(file: FileId, text: &str) -> Parsed {
+    parse_input(file, text, &[])
+}
+
+/// Parses a whole file like [`parse_file`], where `commands` are other words a caller accepts
+/// as the first word of the text (the REPL's `jog`, `where`, ...): a misspelt first word may
+/// be taken for one of them.
+pub fn parse_input(file: FileId, text: &str, commands: &[&str]) -> Parsed {
     if let std::borrow::Cow::Owned(fixed) = crate::source::with_line_feeds(text) {
-        return parse_file(file, &fixed);
+        return parse_input(file, &fixed, commands);
     }
     // A byte-order mark (Windows editors write one) is not part of the script.
     let bom = '\u{feff}';
     if let Some(rest) = text.strip_prefix(bom) {
         let mut without = " ".repeat(bom.len_utf8());
         without.push_str(rest);
-        return parse_file(file, &without);
+        return parse_input(file, &without, commands);
     }
     if let Some((at, why)) = too_complex(text) {
         let d = syntax_error(Span::new(file, at, at + 1), why)
@@ -114,7 +121,7 @@ pub fn parse_file(file: FileId, text: &str) -> Parsed {
             }
             Err(e) => {
                 let position = errors::position(&e);
-                errors.push(errors::describe(file, &work, &e));
+                errors.push(errors::describe(file, &work, &e, commands));
                 let region = recovery_region(&work, position);
                 poisoned.extend(bound_names(&work[region.clone()]));
                 let changed = blank(&mut work, region);
@@ -198,7 +205,7 @@ pub fn parse_expr(file: FileId, text: &str) -> Result<ast::Expr, Diagnostic> {
                 .ok_or_else(|| lower::internal(Span::new(file, 0, text.len())))?;
             lower.lone_expr(pair)
         }
-        Err(e) => Err(errors::describe(file, text, &e)),
+        Err(e) => Err(errors::describe(file, text, &e, &[])),
     }
 }
 
