@@ -81,6 +81,20 @@ impl Dim {
         format!("a quantity in {self}")
     }
 
+    /// The units a bare number `n` may have been meant in where this dimension belongs, the
+    /// likelier first, for help lines: a duration in seconds or milliseconds (`wait 300` is as
+    /// likely 300 ms as 5 min), an angle in degrees, or radians when within a turn; every other
+    /// dimension its one usual unit ([`Dim::example_unit`]).
+    pub fn likely_units(self, n: f64) -> Vec<&'static str> {
+        if self == Dim::TIME {
+            vec!["s", "ms"]
+        } else if self == Dim::ANGLE && n.abs() <= std::f64::consts::TAU {
+            vec!["deg", "rad"]
+        } else {
+            self.example_unit().into_iter().collect()
+        }
+    }
+
     /// The unit a bare number would need to become this dimension, for help lines.
     pub fn example_unit(self) -> Option<&'static str> {
         Some(match self {
@@ -223,6 +237,18 @@ impl Unit {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_bare_number_is_offered_every_likely_unit() {
+        // 300 is as likely milliseconds as seconds (5 min).
+        assert_eq!(Dim::TIME.likely_units(300.0), ["s", "ms"]);
+        assert_eq!(Dim::TIME.likely_units(2.0), ["s", "ms"]);
+        // Radians only for an angle within a turn.
+        assert_eq!(Dim::ANGLE.likely_units(1.5), ["deg", "rad"]);
+        assert_eq!(Dim::ANGLE.likely_units(90.0), ["deg"]);
+        assert_eq!(Dim::LENGTH.likely_units(50.0), ["mm"]);
+        assert!(Dim::NONE.likely_units(1.0).is_empty());
+    }
 
     #[test]
     fn symbols_round_trip_and_scale() {

@@ -141,9 +141,14 @@ impl Elaborator<'_> {
             .label(format!("this is {yk}"))
             .with_secondary(xs, format!("this is {xk}"));
         let help = match (&x, &y) {
-            (Number(n), Quantity(_, dim)) | (Quantity(_, dim), Number(n)) => dim
-                .example_unit()
-                .map(|u| format!("give the number a unit: write `{}{u}`", short(*n))),
+            (Number(n), Quantity(_, dim)) | (Quantity(_, dim), Number(n)) => {
+                let units = dim.likely_units(*n);
+                let written: Vec<String> = (units.iter())
+                    .map(|u| format!("`{}{u}`", short(*n)))
+                    .collect();
+                (!written.is_empty())
+                    .then(|| format!("give the number a unit: write {}", written.join(" or ")))
+            }
             _ => None,
         };
         d = d.help(help.unwrap_or_else(|| {
@@ -201,16 +206,27 @@ impl Elaborator<'_> {
                     format!("expected {wanted}, found a number without a unit"),
                 )
                 .label("no unit");
-                if let Some(u) = dim.example_unit() {
+                let units = dim.likely_units(n);
+                if !units.is_empty() {
                     // A literal gets its unit written on; a computed number is multiplied by one.
-                    let literal = self.sources.snippet(span).trim().parse::<f64>().is_ok();
+                    let text = self.sources.snippet(span).trim();
+                    let literal = text.parse::<f64>().is_ok();
+                    let written: Vec<String> = (units.iter())
+                        .map(|u| {
+                            if literal {
+                                format!("`{}{u}`", short(n))
+                            } else {
+                                format!("`({text}) * 1{u}`")
+                            }
+                        })
+                        .collect();
                     d = d.help(if literal {
-                        format!("write `{}{u}`", short(n))
+                        format!("write {}", written.join(" or "))
                     } else {
                         format!(
                             "this is a plain number; give it a unit where it is bound, or \
-                             multiply: `({}) * 1{u}`",
-                            self.sources.snippet(span).trim()
+                             multiply: {}",
+                            written.join(" or ")
                         )
                     });
                 }
