@@ -144,16 +144,18 @@ pub(super) fn describe(file: FileId, text: &str, e: &Error<Rule>, commands: &[&s
         .help(help);
     }
 
-    expected_here(span, &positives, before, &found, &shown)
+    let statement = line.split_whitespace().next().unwrap_or("");
+    expected_here(span, &positives, before, (statement, &found), &shown)
 }
 
 /// The general case: what the grammar expected at `span` and what it found there, with a
-/// "did you mean" or what to give a keyword left without its value.
+/// "did you mean", what to give a keyword left without its value, or else the form of the
+/// statement (`line_word`, the first word of the line, names it).
 fn expected_here(
     span: Span,
     positives: &[Rule],
     before: &str,
-    found: &str,
+    (line_word, found): (&str, &str),
     shown: &str,
 ) -> Diagnostic {
     let mut expected = expected_phrases(positives);
@@ -172,6 +174,33 @@ fn expected_here(
             expected.insert(0, slot.to_string());
         }
     }
+    // The end of the line was wanted and found: what the grammar wanted has no phrase (the
+    // `..` of a range).
+    if found.is_empty() && expected == ["the end of the line"] {
+        expected = vec![if line_word == "for" {
+            "`..` and the end of the range".to_string()
+        } else {
+            "more".to_string()
+        }];
+    }
+    // An option's keyword without a value it can take (`conf right`): the parse stops at the
+    // keyword, which is no option as it stands; say so, with the option's form.
+    let options_here: &[&str] = match line_word {
+        "moveL" | "home" => &["speed", "accel", "in", "fly"],
+        _ => OPTION_WORDS,
+    };
+    if positives.iter().any(|r| is_option_rule(*r)) && options_here.contains(&found) {
+        let mut d = Diagnostic::error(
+            Code::Syntax,
+            span,
+            format!("`{found}` is not followed by what it takes"),
+        )
+        .label(format!("`{found}` needs a value"));
+        if let Some(help) = value_help(&format!("{before} {found}")) {
+            d = d.help(help);
+        }
+        return d;
+    }
     let message = if expected.is_empty() {
         format!("unexpected {shown}")
     } else {
@@ -182,10 +211,49 @@ fn expected_here(
     let suggestion = starts_word(found)
         .then(|| keyword_help(found, positives, statement))
         .flatten();
-    if let Some(help) = suggestion.or_else(|| value_help(before)) {
+    let form = || form_help(line_word).map(str::to_string);
+    if let Some(help) = suggestion.or_else(|| value_help(before)).or_else(form) {
         d = d.help(help);
     }
     d
+}
+
+/// The form of the statement a line starts with, for an error no closer help explains
+/// (`block b at p(...)` without its `size`).
+fn form_help(statement: &str) -> Option<&'static str> {
+    Some(match statement {
+        "block" => {
+            "a block is `block NAME at p(x, y, z, 0, 0, rz) size (30, 30, 30)`: the centre of \
+             its bottom face, then its size in mm"
+        }
+        "obstacle" => {
+            "an obstacle is `obstacle NAME box (x, y, z) size (110, 230, 50)`: its centre, \
+             then its full size in mm, in the base frame"
+        }
+        "table" => "write `table z 0mm`: the height of the table's top",
+        "expect" => {
+            "write `expect NAME on OTHER` or `expect NAME at p(...)`, optionally followed \
+             by `within 3mm, 3deg`"
+        }
+        "suction" => "write `suction on` or `suction off`",
+        "speed" => "write e.g. `speed joint 80%` or `speed linear 100mm/s`",
+        "accel" => "write e.g. `accel joint 80%` or `accel linear 500mm/s^2`",
+        "jerk" => "write e.g. `jerk joint 2500deg/s^3`",
+        "tool" => {
+            "write e.g. `tool p(0, 0, 50, 0, 0, 0)`: the tool point relative to the flange's \
+             suction tip"
+        }
+        "log" => "write e.g. `log \"picked\"`: the text in double quotes",
+        "import" => "write e.g. `import \"scene.arm\"`: the path in double quotes",
+        "let" => "write `let NAME = value`",
+        "proc" => "write `proc NAME(a, b) { ... }`, the `{` on the line of the name",
+        "repeat" => "write `repeat 3 { ... }`",
+        "for" => "write `for i in 0..3 { ... }`: `i` runs 0, 1, 2",
+        "moveJ" => "write e.g. `moveJ p(300, 0, 200, 180, 0, 0)` or `moveJ A speed 50% fly`",
+        "moveL" => "write e.g. `moveL p(300, 0, 200, 180, 0, 0)` or `moveL A speed 40mm/s`",
+        "home" => "write `home`, optionally with `speed`, `accel`, `in` or `fly`",
+        _ => return None,
+    })
 }
 
 /// "Did you mean" for a word where the grammar wanted a keyword: chosen among the words valid
@@ -200,7 +268,8 @@ fn keyword_help(found: &str, positives: &[Rule], statement: &str) -> Option<Stri
         if let Some(k) = closest(found, valid.iter().copied()) {
             return Some(format!("did you mean `{k}`?"));
         }
-        return closest(found, elsewhere.iter().copied()).map(|k| {
+        let exact = elsewhere.iter().copied().find(|k| *k == found);
+        return exact.or_else(|| closest(found, elsewhere.iter().copied())).map(|k| {
             format!("`{k}` is an option of `moveJ` only; `{statement}` takes `speed`, `accel`, `in` and `fly`")
         });
     }
@@ -259,6 +328,9 @@ fn value_help(before: &str) -> Option<String> {
         ("moveJ", "via") => {
             "list the points to pass, e.g. `via p(300, 0, 250, 180, 0, 0)`".to_string()
         }
+        ("moveJ", "conf") => "give `conf` its labels in parentheses, e.g. \
+                              `conf(right, up, noflip)`"
+            .to_string(),
         ("wait", "wait") => "say how long, e.g. `wait 300ms`".to_string(),
         ("speed", "joint") => "write e.g. `speed joint 80%` or `speed joint 60deg/s`".to_string(),
         ("speed", "linear") => "write e.g. `speed linear 100mm/s`".to_string(),
@@ -285,6 +357,10 @@ fn slot_from_context(before: &str) -> Option<&'static str> {
         .unwrap_or("");
     Some(match last {
         "moveJ" | "moveL" | "tool" | "at" => "a target: a pose `p(...)`, joints `j(...)` or a name",
+        "in" if before.starts_with("for") => "the start of the range, a whole number such as `0`",
+        l if l.ends_with("..") && before.starts_with("for") => {
+            "the end of the range, a whole number such as `3`"
+        }
         "wait" | "in" => "a duration such as `300ms`",
         "via" => "a via point: a pose, joints or a name",
         "speed" if before.starts_with("moveL") => "a speed such as `50%` or `40mm/s`",
@@ -851,7 +927,8 @@ fn phrase(r: Rule) -> Option<&'static str> {
         | Rule::pi
         | Rule::name
         | Rule::neg => GENERIC_VALUE,
-        Rule::text | Rule::path | Rule::string | Rule::string_inner => {
+        Rule::path => "a path in double quotes such as `\"scene.arm\"`",
+        Rule::text | Rule::string | Rule::string_inner => {
             "a text in double quotes such as `\"picked\"`"
         }
         Rule::ident | Rule::conf_label => "a name",
