@@ -20,11 +20,14 @@ use crate::source::Span;
 /// script with more unreachable targets than this gets the plain help for the rest.
 const MAX_SEARCHES: usize = 32;
 
-/// A component of a move shorter than this (mm), or than [`MINOR_SHARE`] of the largest, is
-/// left out of the words saying which way to move (the pose named is exact).
-const MINOR_MM: f64 = 0.5;
-/// See [`MINOR_MM`].
-const MINOR_SHARE: f64 = 0.2;
+/// A component of a move shorter than this (mm) is left out of the words saying which way to
+/// move: the pose named is given in whole mm, so less could be its rounding. Every longer
+/// component is named, however small next to the largest (12 mm up beside 271 mm towards the
+/// base is still 12 mm to climb).
+const MINOR_MM: f64 = 1.0;
+/// A component smaller than this share of the largest is left out too: at that scale it is
+/// the rounding of the arithmetic (targets near the largest `f64`), not a way to move.
+const MINOR_SHARE: f64 = 1e-9;
 
 /// What a nearest-pose search gave.
 enum Searched {
@@ -243,8 +246,7 @@ impl Advisor {
 
 /// Which way `to` lies from `from`, in words a student can follow at the arm: towards or away
 /// from the base (horizontally), up or down, and round the base, with the distances, e.g.
-/// `38.0 mm away from the base and 12.5 mm up`. Components too small to matter next to the
-/// largest are left out.
+/// `38.0 mm away from the base and 12.5 mm up`. Components under [`MINOR_MM`] are left out.
 pub(super) fn way(from: &Vector3<f64>, to: &Vector3<f64>) -> String {
     // Worked out in units of the largest coordinate, so that no product or sum overflows for a
     // target near the largest `f64`; the distances are scaled back (saturating) at the end.
@@ -319,10 +321,22 @@ mod tests {
             way(&at, &Vector3::new(200.0, 30.0, 280.0)),
             "30.0 mm up and 30.0 mm round the base (anticlockwise, seen from above)"
         );
-        // A small part next to a large one is left out.
+        // A small part next to a large one is still named; one under a millimetre is not.
         assert_eq!(
             way(&at, &Vector3::new(100.0, 3.0, 250.0)),
+            "100.0 mm towards the base and 3.0 mm round the base (anticlockwise, seen from above)"
+        );
+        assert_eq!(
+            way(&at, &Vector3::new(100.0, 0.5, 250.9)),
             "100.0 mm towards the base"
+        );
+        // The nearest pose to p(700, 0, 100, ...) is p(429, 0, 112, ...): 12 mm up as well.
+        assert_eq!(
+            way(
+                &Vector3::new(700.0, 0.0, 100.0),
+                &Vector3::new(429.0, 0.0, 112.0)
+            ),
+            "271.0 mm towards the base and 12.0 mm up"
         );
         // Behind the base, towards it is +x.
         assert_eq!(
