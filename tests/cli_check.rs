@@ -46,6 +46,42 @@ fn errors_exit_1_and_warnings_do_not() {
     assert!(String::from_utf8_lossy(&out.stdout).contains("ok, 1 motion, 1 warning"));
 }
 
+/// A help that points at a place the report marks ("leave `fly` out ... (marked)") has that
+/// place in the JSON too, as a label with its line.
+#[test]
+fn json_carries_the_places_a_help_points_at() {
+    let out = arm(&[
+        "check",
+        "tests/bad/collision_block_picked_on_the_fly_is_dragged_through_the_table.arm",
+        "--format",
+        "json",
+    ]);
+    assert_eq!(code(&out), 1);
+    let v = json(&out);
+    let d = &v["diagnostics"][0];
+    assert_eq!(d["line"], 8, "{v}");
+    assert!(
+        d["help"].as_str().unwrap_or_default().contains("(marked)"),
+        "{v}"
+    );
+    let labels = d["labels"].as_array().expect("labels");
+    assert_eq!(labels.len(), 1, "{v}");
+    assert!(
+        labels[0]["at"]
+            .as_str()
+            .unwrap_or_default()
+            .ends_with(".arm:6:14"),
+        "{v}"
+    );
+    assert!(
+        labels[0]["text"]
+            .as_str()
+            .unwrap_or_default()
+            .contains("`fly`"),
+        "{v}"
+    );
+}
+
 #[test]
 fn json_is_one_object_with_the_contract_fields() {
     let out = arm(&[

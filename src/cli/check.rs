@@ -192,6 +192,7 @@ pub(crate) fn io_diagnostic(file: &str, why: &str) -> serde_json::Value {
         "calls": [],
         "chain": [],
         "more": 0,
+        "labels": [],
     })
 }
 

@@ -111,6 +111,18 @@ pub struct JsonDiagnostic {
     pub chain: Vec<JsonSite>,
     /// How many more findings like it at its place were left out.
     pub more: usize,
+    /// The other places that explain it (what a report draws beside the primary label, and
+    /// what a help's "(marked)" points at).
+    pub labels: Vec<JsonLabel>,
+}
+
+/// One of [`JsonDiagnostic::labels`].
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct JsonLabel {
+    /// `file:line:column` of the place.
+    pub at: String,
+    /// What about it.
+    pub text: String,
 }
 
 /// One step of [`JsonDiagnostic::chain`].
@@ -164,6 +176,12 @@ pub fn to_json(d: &Diagnostic, sources: &SourceMap) -> JsonDiagnostic {
             })
             .collect(),
         more: d.more,
+        labels: (d.secondary.iter())
+            .map(|l| JsonLabel {
+                at: sources.location(l.span).to_string(),
+                text: bounded(&l.text).into_owned(),
+            })
+            .collect(),
     }
 }
 
