@@ -201,7 +201,17 @@ fn jog(rest: &[&str], robot: &Robot) -> Result<Command, String> {
             axis: xyz(&name[1..]),
             tool,
         },
-        _ => return Err(JOG_USAGE.to_string()),
+        _ => {
+            // With `tool`, only the tool frame's axes.
+            let axes = (JOG_AXES.iter().copied())
+                .filter(|a| *a != "tool" && *a != "speed" && !(tool && a.starts_with('j')));
+            // A single letter is as near every other axis letter: no guess.
+            let guess = (name.len() > 1).then(|| crate::lang::suggest::closest(name, axes));
+            return Err(match guess.flatten() {
+                Some(a) => format!("`{name}` is no axis: did you mean `{a}`? {JOG_USAGE}"),
+                None => JOG_USAGE.to_string(),
+            });
+        }
     };
     let amount = match amount {
         None | Some("+") => Amount::Step { back: false },
@@ -438,6 +448,15 @@ mod tests {
             panic!("accepted");
         };
         assert!(why.contains("an angle, not a length"), "{why}");
+        // A misspelt axis is taken for the nearest one (of the tool's frame, after `tool`).
+        let why = |line| match p(line) {
+            Some(Err(why)) => why,
+            other => panic!("{line}: {other:?}"),
+        };
+        assert!(why("jog zz 5").starts_with("`zz` is no axis: did you mean `z`?"));
+        assert!(why("jog j11 5").contains("did you mean `j1`?"));
+        assert!(why("jog tool rzz 5").contains("did you mean `rz`?"));
+        assert!(!why("jog w 5").contains("did you mean"));
     }
 
     #[test]

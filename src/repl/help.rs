@@ -101,7 +101,15 @@ pub fn help(topic: Option<&str>) -> Result<String, String> {
             .iter()
             .find(|(n, _)| *n == t)
             .map(|(_, text)| (*text).to_string())
-            .ok_or_else(|| format!("no help on `{t}`: the topics are {}", names.join(", "))),
+            .ok_or_else(|| {
+                let guess = crate::lang::suggest::closest(t, names.iter().copied())
+                    .map(|n| format!("did you mean `{n}`? "))
+                    .unwrap_or_default();
+                format!(
+                    "no help on `{t}`: {guess}the topics are {}",
+                    names.join(", ")
+                )
+            }),
     }
 }
 
@@ -122,6 +130,12 @@ mod tests {
             panic!("a topic `fly`");
         };
         assert!(why.contains("jog, step, where"), "{why}");
+        assert!(!why.contains("did you mean"), "{why}");
+        // A misspelt topic is taken for the nearest one.
+        let Err(why) = help(Some("statments")) else {
+            panic!("a topic `statments`");
+        };
+        assert!(why.contains("did you mean `statements`?"), "{why}");
         assert!(help(None).is_ok_and(|t| t.contains("help TOPIC")));
     }
 }
