@@ -449,7 +449,7 @@ fn flown(mission: &Mission, i: usize) -> [Option<Span>; 2] {
 
 /// How to clear a hit during instruction `i` found after the mission has started, by what was
 /// hit (`b`) and the motion: a line takes neither `via` nor `conf`, and a `fly` into or out of
-/// the motion bends its path near the point it flies through.
+/// the motion changes its path into and out of the point it flies through.
 fn hit_help(against: Against, b: &str, mission: &Mission, i: usize) -> String {
     let line = matches!(
         &mission.instructions[i].kind,

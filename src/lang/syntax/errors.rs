@@ -236,6 +236,7 @@ fn form_help(statement: &str) -> Option<&'static str> {
              by `within 3mm, 3deg`"
         }
         "suction" => "write `suction on` or `suction off`",
+        "wait" => "write e.g. `wait 300ms`: one duration",
         "speed" => "write e.g. `speed joint 80%` or `speed linear 100mm/s`",
         "accel" => "write e.g. `accel joint 80%` or `accel linear 500mm/s^2`",
         "jerk" => "write e.g. `jerk joint 2500deg/s^3`",
