@@ -134,6 +134,7 @@ pub(super) fn line_error(e: &LineError, span: Span, branch: &str, length: f64) -
                 .label(place(at))
                 .help(format!("{help}; move the target, or reach it with `moveJ`"))
         }
+        LineError::Singular { at, which } if at_start(at) => starts_singular(span, *which),
         LineError::Singular { at, which } => Diagnostic::error(
             Code::Singularity,
             span,
@@ -203,6 +204,35 @@ fn turn_words(p: &LinePath) -> String {
         rad_to_deg(p.twist().fixed_rows::<3>(3).norm()),
         p.length()
     )
+}
+
+/// Whether a place along a line is where it starts (its first half millimetre or degree).
+fn at_start(at: &Along) -> bool {
+    if at.moves {
+        at.mm < 0.5
+    } else {
+        rad_to_deg(at.rad) < 0.5
+    }
+}
+
+/// A line that starts at singularity `which`: the pose before it is singular.
+fn starts_singular(span: Span, which: Singularity) -> Diagnostic {
+    Diagnostic::error(
+        Code::Singularity,
+        span,
+        format!("the line starts at the {which} singularity"),
+    )
+    .label("starts at a singular pose")
+    .help(format!(
+        "the pose before this line is singular ({}{}), and no straight line can start there: \
+         `moveJ` to a pose clear of it first, or use `moveJ` for this motion",
+        singularity_words(which),
+        if which == Singularity::Elbow {
+            "; so is every mission's start, all joints at 0, the arm stretched straight up"
+        } else {
+            ""
+        }
+    ))
 }
 
 /// Where a singularity is, in words.
