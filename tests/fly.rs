@@ -651,10 +651,11 @@ fn a_joint_move_between_lines_is_told_the_durations_it_can_take() {
         assert!(!named.is_empty(), "{d} s: nothing named");
         for &t in &named {
             assert!(plans(t), "{d} s names {t} s, which does not plan");
-            // Nearest: nothing on the millisecond grid between `d` and `t` plans.
-            let (from, to) = if t < d { (t, d) } else { (d, t) };
+            // Below `d` the least one; above it the nearest: nothing on the millisecond grid
+            // between `least` or `d` and `t` plans.
+            let from = if t < d { least } else { d };
             let mut between = from + 0.001;
-            while between < to - 0.0005 {
+            while between < t - 0.0005 {
                 assert!(!plans(between), "{d} s names {t} s, but {between} s plans");
                 between += 0.001;
             }
@@ -662,4 +663,19 @@ fn a_joint_move_between_lines_is_told_the_durations_it_can_take() {
     }
     // The case means something only if it meets durations refused.
     assert!(refused > 0, "no duration near {least} s was refused");
+    // An hour is the most a motion may take, and beyond it is said so, not searched.
+    let too_long = outcome(&script(3600.5));
+    assert!(
+        too_long
+            .diagnostics
+            .iter()
+            .any(|d| d.message.contains("would take")),
+        "{:?}",
+        too_long
+            .diagnostics
+            .iter()
+            .map(|d| &d.message)
+            .collect::<Vec<_>>()
+    );
+    assert!(plans(3600.0), "exactly an hour does not plan");
 }

@@ -83,11 +83,20 @@ impl Dim {
 
     /// The units a bare number `n` may have been meant in where this dimension belongs, the
     /// likelier first, for help lines: a duration in seconds or milliseconds (`wait 300` is as
-    /// likely 300 ms as 5 min), an angle in degrees, or radians when within a turn; every other
+    /// likely 300 ms as 5 min; below 1 only seconds, above 3600 only milliseconds), an angle in degrees, or radians when within a turn; every other
     /// dimension its one usual unit ([`Dim::example_unit`]).
     pub fn likely_units(self, n: f64) -> Vec<&'static str> {
         if self == Dim::TIME {
-            vec!["s", "ms"]
+            // Less than a millisecond is no duration to write in ms; more than an hour in
+            // seconds, no duration a script waits (a wait may take at most a day).
+            let n = n.abs();
+            if n < 1.0 {
+                vec!["s"]
+            } else if n > 3600.0 {
+                vec!["ms"]
+            } else {
+                vec!["s", "ms"]
+            }
         } else if self == Dim::ANGLE && n.abs() <= std::f64::consts::TAU {
             vec!["deg", "rad"]
         } else {
@@ -243,6 +252,9 @@ mod tests {
         // 300 is as likely milliseconds as seconds (5 min).
         assert_eq!(Dim::TIME.likely_units(300.0), ["s", "ms"]);
         assert_eq!(Dim::TIME.likely_units(2.0), ["s", "ms"]);
+        // 0.3 ms is no duration to mean, nor 100000 s (27 h) one to wait.
+        assert_eq!(Dim::TIME.likely_units(0.3), ["s"]);
+        assert_eq!(Dim::TIME.likely_units(100_000.0), ["ms"]);
         // Radians only for an angle within a turn.
         assert_eq!(Dim::ANGLE.likely_units(1.5), ["deg", "rad"]);
         assert_eq!(Dim::ANGLE.likely_units(90.0), ["deg"]);

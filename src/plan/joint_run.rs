@@ -13,7 +13,7 @@ use super::Planner;
 use super::chain::ChainMotion;
 use super::fly::{self, PieceRun, RunEnds};
 use super::joint_state::Boundary;
-use super::limits::{DURATION_TOLERANCE, joint_limits, tightest};
+use super::limits::{DURATION_TOLERANCE, MAX_MOTION_DURATION, joint_limits, tightest};
 use super::messages;
 use super::scurve::{ProfileLimits, SCurve};
 use super::trajectory::{Motion, SegmentKind};
@@ -300,15 +300,18 @@ fn fixed_stretch(
         let run = fly::stop_and_go(points, ends, limits, robot).ok_or(None)?;
         let least: f64 = run.shortest().iter().sum();
         let accepts = |d: f64| exactly(&run, d).is_some();
+        let lowest = least - DURATION_TOLERANCE;
         if d + DURATION_TOLERANCE < least {
-            let write = nearest_written(&accepts, least - DURATION_TOLERANCE, None);
+            let write = nearest_written(&accepts, lowest);
             return Err(Some(messages::too_short_writing(span, d, least, write)));
         }
+        if d > MAX_MOTION_DURATION {
+            return Err(Some(messages::too_long(span, d, false)));
+        }
         return exactly(&run, d).ok_or_else(|| {
-            let lowest = least - DURATION_TOLERANCE;
-            let below = nearest_written(&accepts, d, Some(lowest));
-            let above = nearest_written(&accepts, d, None);
-            Some(not_exactly(span, d, below, above))
+            let least = nearest_written(&accepts, lowest).filter(|&t| t < d);
+            let above = nearest_written(&accepts, d);
+            Some(not_exactly(span, d, least, above))
         });
     }
     let rest = |start_line: bool, end_line: bool| RunEnds {
@@ -361,46 +364,33 @@ fn exactly(run: &fly::StopAndGo, d: f64) -> Option<PieceRun> {
     tries.iter().find_map(|durations| run.timed(durations))
 }
 
-/// How far above a duration [`nearest_written`] looks for one a motion can take, s: a motion
-/// may take at most an hour.
-const LONGEST_WRITTEN: f64 = 3600.0;
-
-/// The duration nearest `from` that a user can write in whole milliseconds and that `accepts`:
-/// at or above `from`, or with `Some(lowest)` at or below it and not below `lowest`. `None` if
-/// there is none in reach.
+/// The least duration at or above `from` that a user can write in whole milliseconds, that
+/// `accepts` and that a motion may take (at most [`MAX_MOTION_DURATION`]), if any.
 ///
 /// Steps that double from 1 ms find an accepted duration, and a bisection between it and the
-/// last refused one brings it back to the boundary of the durations accepted.
-fn nearest_written(accepts: &dyn Fn(f64) -> bool, from: f64, lowest: Option<f64>) -> Option<f64> {
+/// last refused one brings it back to the edge of the durations accepted (the least one when
+/// the refused ones below it are all together).
+fn nearest_written(accepts: &dyn Fn(f64) -> bool, from: f64) -> Option<f64> {
     let seconds = |ms: f64| ms / 1000.0;
-    let (start, limit, dir) = match lowest {
-        None => (
-            (from * 1000.0).ceil(),
-            (LONGEST_WRITTEN * 1000.0).max((from * 1000.0).ceil()),
-            1.0,
-        ),
-        Some(lowest) => ((from * 1000.0).floor(), (lowest * 1000.0).ceil(), -1.0),
-    };
-    if (limit - start) * dir < 0.0 {
+    let limit = MAX_MOTION_DURATION * 1000.0;
+    let start = (from.max(0.0) * 1000.0).ceil();
+    if start.is_nan() || start > limit {
+        // Beyond what a motion may take, or not a number.
         return None;
     }
-    let mut refused = start - dir;
+    let mut refused = start - 1.0;
     let mut at = start;
     let mut step = 1.0;
     while !accepts(seconds(at)) {
-        if (at - limit) * dir >= 0.0 {
+        if at >= limit {
             return None;
         }
         refused = at;
-        at = if dir > 0.0 {
-            (at + step).min(limit)
-        } else {
-            (at - step).max(limit)
-        };
+        at = (at + step).min(limit);
         step *= 2.0;
     }
     let mut good = at;
-    while (good - refused).abs() > 1.0 {
+    while good - refused > 1.0 {
         let mid = f64::midpoint(good, refused).floor();
         if accepts(seconds(mid)) {
             good = mid;
@@ -412,27 +402,32 @@ fn nearest_written(accepts: &dyn Fn(f64) -> bool, from: f64, lowest: Option<f64>
 }
 
 /// A motion next to a line that cannot take exactly `d` (long enough, but its joints with
-/// speeds at both ends cannot all be stretched to it), with the nearest durations below and
-/// above that it can take, if any.
-fn not_exactly(span: Span, d: f64, below: Option<f64>, above: Option<f64>) -> Diagnostic {
-    let nearest = match (below, above) {
-        (Some(b), Some(a)) => format!(
-            "the nearest it can take are `in {}s` and `in {}s`; ",
-            short(b),
+/// speeds at both ends cannot all be stretched to it), with the least duration it can take
+/// when that is below `d`, and the nearest above `d`, if found.
+fn not_exactly(span: Span, d: f64, least: Option<f64>, above: Option<f64>) -> Diagnostic {
+    let durations = match (least, above) {
+        (Some(l), Some(a)) => format!(
+            "it can take `in {}s` (the least) and `in {}s` (the nearest above); ",
+            short(l),
             short(a)
         ),
-        (Some(t), None) | (None, Some(t)) => {
-            format!("the nearest it can take is `in {}s`; ", short(t))
-        }
-        (None, None) => String::new(),
+        (Some(l), None) => format!("the least it can take is `in {}s`; ", short(l)),
+        (None, Some(a)) => format!("the nearest it can take is `in {}s`; ", short(a)),
+        (None, None) => "no duration it can take exactly was found; ".to_string(),
     };
     Diagnostic::error(
         Code::Duration,
         span,
-        format!("this motion cannot take exactly {} s flying from or into the line next to it", short(d)),
+        format!(
+            "this motion cannot take exactly {} s flying from or into the line next to it",
+            short(d)
+        ),
     )
     .label("not a duration its joints can all take")
-    .help(format!("a joint that keeps moving through a point cannot be slowed to every duration: {nearest}or leave `in` out, or add a `via` point, whose stop takes up the time"))
+    .help(format!(
+        "a joint that keeps moving through a point cannot be slowed to every duration: \
+         {durations}or leave `in` out, or add a `via` point, whose stop takes up the time"
+    ))
 }
 
 /// Where a run swings furthest past a joint's position limit, from each joint's lowest and

@@ -38,29 +38,32 @@ pub(super) fn too_short(span: Span, asked: f64, shortest: f64) -> Diagnostic {
         .help("the settings in effect are too small to work with; raise them");
     }
     let next_ms = ((shortest - DURATION_TOLERANCE) * 1000.0).ceil() / 1000.0;
-    too_short_writing(span, asked, shortest, Some(next_ms))
+    too_short_help(
+        span,
+        asked,
+        format!(
+            "the shortest feasible duration is {shortest:.3} s; write `in {}s` or more, or leave \
+             `in` out",
+            short(next_ms)
+        ),
+    )
 }
 
-/// `in D` shorter than the motion can be, `write` the least duration (whole ms) it can take
-/// that the help names, if there is one: a motion flying from or into a line may not take
-/// every duration longer than its shortest.
+/// `in D` shorter than a motion flying from or into a line can be, `write` the least
+/// duration (whole ms) it can take, if one was found: such a motion cannot take every
+/// duration longer than its shortest, so the help names no more than that one.
 pub(super) fn too_short_writing(
     span: Span,
     asked: f64,
     shortest: f64,
     write: Option<f64>,
 ) -> Diagnostic {
-    let next_ms = ((shortest - DURATION_TOLERANCE) * 1000.0).ceil() / 1000.0;
     let help = match write {
-        Some(write) if write > next_ms + DURATION_TOLERANCE => format!(
+        Some(write) => format!(
             "the least duration its joints can take exactly, in whole milliseconds, is {} s (a \
              joint still moving from or into a line cannot take every duration above its \
              shortest, {shortest:.4} s); write `in {}s`, or leave `in` out",
             short(write),
-            short(write)
-        ),
-        Some(write) => format!(
-            "the shortest feasible duration is {shortest:.3} s; write `in {}s` or more, or leave `in` out",
             short(write)
         ),
         None => format!(
@@ -69,6 +72,11 @@ pub(super) fn too_short_writing(
              leave `in` out, or add a `via` point, whose stop takes up the time"
         ),
     };
+    too_short_help(span, asked, help)
+}
+
+/// `in D` too short, with its help.
+fn too_short_help(span: Span, asked: f64, help: String) -> Diagnostic {
     Diagnostic::error(
         Code::Duration,
         span,

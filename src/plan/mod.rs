@@ -164,7 +164,8 @@ impl Planner<'_> {
         } else {
             MAX_MOTION_DURATION
         };
-        if duration.is_nan() || duration > most {
+        // The tolerance: pieces summed to exactly `in 3600s` may round a little above it.
+        if duration.is_nan() || duration > most + limits::DURATION_TOLERANCE {
             let i = &self.mission.instructions[instruction];
             self.report(i, messages::too_long(i.span, duration, wait));
             // Keep the trajectory finite: nothing after this is planned on a broken time.

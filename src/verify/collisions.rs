@@ -433,8 +433,9 @@ fn report_hits(first_hit: Vec<Option<(f64, Hit)>>, mission: &Mission, report: &m
     }
 }
 
-/// The `fly`s that shape the path of instruction `i`, a motion: its own (it flies out of its
-/// target) and the one of the motion before it (it flies into this one's start).
+/// The `fly`s that shape the path of instruction `i`, a joint move: its own (it flies out of
+/// its target) and the one of the motion before it (it flies into this one's start). A line
+/// goes straight whether it flies or not: none.
 fn flown(mission: &Mission, i: usize) -> [Option<Span>; 2] {
     let motion = |k: usize| match &mission.instructions[k].kind {
         InstructionKind::Move(m) => Some(m),
@@ -443,6 +444,9 @@ fn flown(mission: &Mission, i: usize) -> [Option<Span>; 2] {
     let Some(this) = motion(i) else {
         return [None, None];
     };
+    if this.kind == MoveKind::Linear {
+        return [None, None];
+    }
     let before = (0..i).rev().find_map(motion).and_then(|m| m.fly);
     [this.fly, before]
 }
@@ -482,7 +486,8 @@ fn hit_help(against: Against, b: &str, mission: &Mission, i: usize) -> String {
     };
     if let Some(place) = leave_out {
         help.push_str(
-            "; flying through a point changes the path into and out of it: leave `fly` out ",
+            "; flying through a point changes the path into and out of it: if the hit is near \
+             the point flown through, leave `fly` out ",
         );
         help.push_str(place);
         help.push_str(" (marked)");
