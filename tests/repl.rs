@@ -810,3 +810,23 @@ fn piped_ctrl_c_stops_the_motion_and_the_rest_of_the_input() {
     assert!(!printed.contains("done in"), "{printed}");
     assert!(wheres(&printed).is_empty(), "{printed}");
 }
+
+#[test]
+fn a_name_taught_and_then_loaded_is_told_as_the_prompt_s() {
+    let dir = dir("taughtclash");
+    std::fs::write(
+        dir.join("pick.arm"),
+        "table z 0mm\nblock red at p(300, 0, 0, 0, 0, 0) size (30, 30, 30)\n",
+    )
+    .expect("write");
+    let out = repl(&dir, &[], "teach red\nload pick.arm\nwhere\n");
+    let printed = text(&out);
+    // The name typed at the prompt is no imported file to import from another.
+    assert!(
+        printed.contains("`red` is bound at the prompt and by `pick.arm`"),
+        "{printed}"
+    );
+    assert!(printed.contains("rename `red` in the"), "{printed}");
+    assert!(!printed.contains("imported files"), "{printed}");
+    assert!(printed.contains("nothing loaded"), "{printed}");
+}

@@ -425,18 +425,7 @@ impl<'a> Elaborator<'a> {
                     // Both come from imports: say which two files bind it.
                     let a = self.sources.file(first.file).name();
                     let b = self.sources.file(entry.info.span.file).name();
-                    Diagnostic::error(
-                        Code::Rebind,
-                        path_span,
-                        format!("`{name}` is bound by two imported files, `{a}` and `{b}`"),
-                    )
-                    .label(format!("brings in a second `{name}`"))
-                    .with_secondary(first, format!("`{name}` from `{a}`"))
-                    .with_secondary(entry.info.span, format!("`{name}` from `{b}`"))
-                    .help(format!(
-                        "rename one of them, or keep `{name}` in one file and import that file \
-                         from the other"
-                    ))
+                    bound_twice(&name, (&a, first), (&b, entry.info.span), path_span)
                 };
                 self.report(d);
                 continue;
@@ -645,4 +634,41 @@ pub fn normalize(path: &Path) -> PathBuf {
         }
     }
     out
+}
+
+/// `name` brought in by an import at `path_span` while already bound: the two places, each
+/// with the name of its source (`<repl N>` for an input typed at a REPL's prompt, which is no
+/// file to import from another).
+fn bound_twice(
+    name: &str,
+    (a, first): (&str, Span),
+    (b, second): (&str, Span),
+    path_span: Span,
+) -> Diagnostic {
+    let typed = |f: &str| f.starts_with("<repl");
+    let (message, help) = if typed(a) || typed(b) {
+        (
+            format!(
+                "`{name}` is bound at the prompt and by `{}`",
+                if typed(a) { b } else { a }
+            ),
+            format!(
+                "a name is bound once in a session: rename `{name}` in the file, or use another \
+                 name at the prompt"
+            ),
+        )
+    } else {
+        (
+            format!("`{name}` is bound by two imported files, `{a}` and `{b}`"),
+            format!(
+                "rename one of them, or keep `{name}` in one file and import that file from the \
+                 other"
+            ),
+        )
+    };
+    Diagnostic::error(Code::Rebind, path_span, message)
+        .label(format!("brings in a second `{name}`"))
+        .with_secondary(first, format!("`{name}` from `{a}`"))
+        .with_secondary(second, format!("`{name}` from `{b}`"))
+        .help(help)
 }
