@@ -425,3 +425,32 @@ fn the_nearest_pose_a_help_names_is_clear_of_the_table_and_of_the_arm() {
         assert_eq!(code(&out), 0, "{target} -> {named}: {}", json(&out));
     }
 }
+
+#[test]
+fn a_target_whose_nearest_pose_reaches_back_is_also_given_one_facing_it() {
+    // Found in the student trial: inside the ring the nearest pose within the limits reaches
+    // back over the shoulder, and pasted in it draws an `arm::branch` warning naming a second
+    // pose; the help names the one facing the target as well, which checks clean.
+    let dir = std::env::temp_dir().join(format!("armscript-facing-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("a temporary folder");
+    let script = dir.join("facing.arm");
+    let path = script.to_str().expect("utf-8");
+    std::fs::write(&script, "moveJ p(200, 0, 200, 180, 0, 0)\n").expect("write");
+    let out = arm(&["check", path, "--format", "json"]);
+    assert_eq!(code(&out), 1);
+    let v = json(&out);
+    let help = v["diagnostics"][0]["help"].as_str().unwrap_or_default();
+    assert!(help.contains("reaching back over the shoulder"), "{help}");
+    let start = help.find("facing it, the nearest is p(").map(|i| i + 26);
+    let named = start.and_then(|s| Some(&help[s..=s + help[s..].find(')')?]));
+    let named = named.unwrap_or_else(|| panic!("no facing pose named in {help}"));
+    std::fs::write(&script, format!("moveJ {named}\n")).expect("write");
+    let out = arm(&["check", path, "--format", "json"]);
+    assert_eq!(code(&out), 0, "{named}: {}", json(&out));
+    let v = json(&out);
+    assert_eq!(
+        v["diagnostics"].as_array().map(Vec::len),
+        Some(0),
+        "{named}: {v}"
+    );
+}

@@ -4,6 +4,7 @@
 //! swinging joint 1 round behind the arm.
 
 use std::collections::HashMap;
+use std::fmt::Write as _;
 
 use nalgebra::Vector3;
 
@@ -162,7 +163,8 @@ impl Advisor {
         };
         Some(match found {
             Some(n) => {
-                let back = if robot.reaches_back(n.solution.branch, n.solution.singular) {
+                let reaches_back = robot.reaches_back(n.solution.branch, n.solution.singular);
+                let back = if reaches_back {
                     format!(
                         " (reaching back over the shoulder, on branch {})",
                         n.solution.branch
@@ -170,12 +172,27 @@ impl Advisor {
                 } else {
                     String::new()
                 };
-                format!(
+                let mut text = format!(
                     "the nearest pose with this orientation{above} that the arm reaches within \
                      its limits is {}{back}: move it {}",
                     Value::Pose(n.pose),
                     way(&pose.translation.vector, &n.pose.translation.vector)
-                )
+                );
+                // A pose reached only by swinging joint 1 round behind the arm draws a warning
+                // of its own when the arm comes facing its targets: the nearest facing it too.
+                let (start, start_singular) = robot.branch_of(from);
+                if reaches_back
+                    && !robot.reaches_back(start, start_singular)
+                    && let Searched::Found(f) = self.nearest(robot, pose, from, true, span)
+                {
+                    let _ = write!(
+                        text,
+                        "; facing it, the nearest is {}: move it {}",
+                        Value::Pose(f.pose),
+                        way(&pose.translation.vector, &f.pose.translation.vector)
+                    );
+                }
+                text
             }
             None => format!(
                 "no position{above} is within the arm's reach and limits with this \
