@@ -398,31 +398,40 @@ fn several_files_have_a_line_each_then_the_total() {
     assert!(lines[2].starts_with("2 files: ok, 35 motions"), "{text}");
 }
 
+/// `arm check --format json` of `text`, written to `name` in a temporary folder: the exit
+/// code and the JSON report.
+fn check_text(name: &str, text: &str) -> (i32, serde_json::Value) {
+    let dir = std::env::temp_dir().join(format!("armscript-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("a temporary folder");
+    let script = dir.join(format!("{name}.arm"));
+    std::fs::write(&script, text).expect("write");
+    let out = arm(&["check", script.to_str().expect("utf-8"), "--format", "json"]);
+    (code(&out), json(&out))
+}
+
+/// The `p(...)` that follows `marker` in `help`.
+fn pose_after<'h>(help: &'h str, marker: &str) -> &'h str {
+    let start = help.find(marker).map(|i| i + marker.len() - 2);
+    let named = start.and_then(|s| Some(&help[s..=s + help[s..].find(')')?]));
+    named.unwrap_or_else(|| panic!("no pose after `{marker}` in {help}"))
+}
+
 #[test]
 fn the_nearest_pose_a_help_names_is_clear_of_the_table_and_of_the_arm() {
     // Found in the student trial: the tool point of the pose named was above the table, but the
     // cup, reaching sideways, was in it (and, once raised, in the base).
-    let dir = std::env::temp_dir().join(format!("armscript-nearest-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("a temporary folder");
-    let script = dir.join("nearest.arm");
-    let path = script.to_str().expect("utf-8");
     for target in [
         "p(10, 0, 5, 0, 90, 0)",
         "p(600, 0, -20, 180, 0, 0)",
         "p(500, 300, 10, 90, 0, 0)",
         "p(0, -20, 3, 90, 90, 0)",
     ] {
-        std::fs::write(&script, format!("table z 0mm\nhome\nmoveJ {target}\n")).expect("write");
-        let out = arm(&["check", path, "--format", "json"]);
-        assert_eq!(code(&out), 1, "{target}");
-        let v = json(&out);
+        let (code, v) = check_text("nearest", &format!("table z 0mm\nhome\nmoveJ {target}\n"));
+        assert_eq!(code, 1, "{target}");
         let help = v["diagnostics"][0]["help"].as_str().unwrap_or_default();
-        let start = help.find("is p(").map(|i| i + 3);
-        let named = start.and_then(|s| Some(&help[s..=s + help[s..].find(')')?]));
-        let named = named.unwrap_or_else(|| panic!("{target}: no pose named in {help}"));
-        std::fs::write(&script, format!("table z 0mm\nhome\nmoveJ {named}\n")).expect("write");
-        let out = arm(&["check", path, "--format", "json"]);
-        assert_eq!(code(&out), 0, "{target} -> {named}: {}", json(&out));
+        let named = pose_after(help, "is p(");
+        let (code, v) = check_text("nearest", &format!("table z 0mm\nhome\nmoveJ {named}\n"));
+        assert_eq!(code, 0, "{target} -> {named}: {v}");
     }
 }
 
@@ -431,23 +440,13 @@ fn a_target_whose_nearest_pose_reaches_back_is_also_given_one_facing_it() {
     // Found in the student trial: inside the ring the nearest pose within the limits reaches
     // back over the shoulder, and pasted in it draws an `arm::branch` warning naming a second
     // pose; the help names the one facing the target as well, which checks clean.
-    let dir = std::env::temp_dir().join(format!("armscript-facing-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("a temporary folder");
-    let script = dir.join("facing.arm");
-    let path = script.to_str().expect("utf-8");
-    std::fs::write(&script, "moveJ p(200, 0, 200, 180, 0, 0)\n").expect("write");
-    let out = arm(&["check", path, "--format", "json"]);
-    assert_eq!(code(&out), 1);
-    let v = json(&out);
+    let (code, v) = check_text("facing", "moveJ p(200, 0, 200, 180, 0, 0)\n");
+    assert_eq!(code, 1);
     let help = v["diagnostics"][0]["help"].as_str().unwrap_or_default();
     assert!(help.contains("reaching back over the shoulder"), "{help}");
-    let start = help.find("facing it, the nearest is p(").map(|i| i + 26);
-    let named = start.and_then(|s| Some(&help[s..=s + help[s..].find(')')?]));
-    let named = named.unwrap_or_else(|| panic!("no facing pose named in {help}"));
-    std::fs::write(&script, format!("moveJ {named}\n")).expect("write");
-    let out = arm(&["check", path, "--format", "json"]);
-    assert_eq!(code(&out), 0, "{named}: {}", json(&out));
-    let v = json(&out);
+    let named = pose_after(help, "facing it, the nearest is p(");
+    let (code, v) = check_text("facing", &format!("moveJ {named}\n"));
+    assert_eq!(code, 0, "{named}: {v}");
     assert_eq!(
         v["diagnostics"].as_array().map(Vec::len),
         Some(0),
