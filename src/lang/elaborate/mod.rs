@@ -645,7 +645,7 @@ fn bound_twice(
     (b, second): (&str, Span),
     path_span: Span,
 ) -> Diagnostic {
-    let typed = |f: &str| f.starts_with("<repl");
+    let typed = session::is_typed_input;
     let (message, help) = if typed(a) || typed(b) {
         (
             format!(

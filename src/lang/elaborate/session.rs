@@ -149,7 +149,7 @@ impl<'a> Session<'a> {
     }
 
     fn next_source(&mut self, text: &str) -> FileId {
-        let name = format!("<repl {}>", self.next);
+        let name = typed_input(self.next);
         self.next += 1;
         self.e.add_file(PathBuf::from(name), text)
     }
@@ -175,7 +175,7 @@ impl<'a> Session<'a> {
     /// `None` if it is not one that evaluates. Binds nothing, reports nothing.
     pub fn value_of(&mut self, text: &str) -> Option<Value> {
         // The same input as the one that did not elaborate as statements: the same name.
-        let name = format!("<repl {}>", self.next.saturating_sub(1).max(1));
+        let name = typed_input(self.next.saturating_sub(1).max(1));
         let file = self.e.add_file(PathBuf::from(name), text);
         let expr = syntax::parse_expr(file, text).ok()?;
         let ctx = self.ctx();
@@ -364,6 +364,16 @@ impl<'a> Session<'a> {
         self.e.procs.truncate(s.procs);
         self.settings = s.settings;
     }
+}
+
+/// The source name of input `number` typed at a REPL's prompt: `<repl 7>`.
+fn typed_input(number: usize) -> String {
+    format!("<repl {number}>")
+}
+
+/// Whether a source of that name is an input typed at a REPL's prompt (no file).
+pub(super) fn is_typed_input(name: &str) -> bool {
+    name.starts_with("<repl ") && name.ends_with('>')
 }
 
 #[cfg(test)]

@@ -21,7 +21,9 @@
 //!   in time by the factor that brings it within. It is planned at a few shares of the joints'
 //!   acceleration (the window narrowed with it) and a few ways of meeting the jerk
 //!   ([`SLOWINGS`]: a wider window, a lower speed or less acceleration where it is too high),
-//!   and the fastest is kept.
+//!   and the fastest is kept. Where the term `3 q'' u-dot u-ddot` is much of a jerk too high,
+//!   the phase plane itself bounds it there ([`ACCEL_JERK`]; along the whole line from the
+//!   start, in the way of less acceleration).
 
 use std::sync::Arc;
 
